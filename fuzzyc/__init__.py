@@ -1,0 +1,1 @@
+"""fuzzyc: fuzzy rulebooks as data."""
