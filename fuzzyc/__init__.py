@@ -41,7 +41,7 @@ def dumps(rulebook: Rulebook, format: str = "fz") -> str:
 
 def check(rulebook: Rulebook):
     """Every diagnostic (errors and warnings) for a rulebook model, sorted by position."""
-    from fuzzyc.check import check as _check
+    from fuzzyc.checker import check as _check
 
     return _check(rulebook)
 

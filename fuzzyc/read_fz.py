@@ -254,7 +254,7 @@ class ToModel(Transformer):
         variable, *middle, term = children
         negated = any(isinstance(c, Token) and c.type == "NOT" for c in middle)
         hedges = tuple(c[1] for c in middle if isinstance(c, tuple))
-        return ru.Is(variable=str(variable), term=str(term), hedges=hedges, negated=negated, span=self._tok(variable))
+        return ru.Is(variable=str(variable), term=str(term), hedges=hedges, negated=negated, span=self._span(meta))
 
     def not_(self, meta, children):
         return ru.Not(item=children[-1], span=self._span(meta))
@@ -266,7 +266,7 @@ class ToModel(Transformer):
         return ru.Or(items=tuple(children), span=self._span(meta))
 
     def consequent(self, meta, children):
-        return ru.Consequent(variable=str(children[0]), term=str(children[1]), span=self._tok(children[0]))
+        return ru.Consequent(variable=str(children[0]), term=str(children[1]), span=self._span(meta))
 
     def weight(self, meta, children):
         return ("weight", children[0])
@@ -348,7 +348,7 @@ def _build(statements, where: Located, problems: list[Diagnostic]) -> tuple[Rule
     fields = {"name": None, "description": "", "system": "mamdani", "inputs": [], "outputs": [], "rules": []}
     operators = {}
     dropped: set[tuple[str, str]] = set()
-    first_span = None
+    name_span = settings_span = None
     for item in statements:
         if item is None:
             continue
@@ -360,9 +360,11 @@ def _build(statements, where: Located, problems: list[Diagnostic]) -> tuple[Rule
             if kind == "name" and fields["name"] is not None:
                 problems.append(error("duplicate-name", "the rulebook is named twice", item[2]))
             fields[kind] = item[1]
-            first_span = first_span or item[2]
+            if kind == "name":
+                name_span = item[2]
         elif kind == "setting":
             _, key, value, span = item
+            settings_span = settings_span or span
             if key == "system":
                 fields["system"] = value
             else:
@@ -372,13 +374,23 @@ def _build(statements, where: Located, problems: list[Diagnostic]) -> tuple[Rule
             fields[kind + "s"].append(variable)
             dropped.update((variable.name, t) for t in dropped_terms)
     if fields["name"] is None:
-        fields["name"] = "rulebook"
+        fields["name"] = default_name(where.path)
     rulebook = Rulebook(
         name=fields["name"], description=fields["description"], system=fields["system"],
-        operators=Operators(**operators), inputs=tuple(fields["inputs"]), outputs=tuple(fields["outputs"]),
-        rules=tuple(fields["rules"]), span=Span(path=where.path, line=1, column=1),
+        operators=Operators(**operators, span=settings_span), inputs=tuple(fields["inputs"]), outputs=tuple(fields["outputs"]),
+        rules=tuple(fields["rules"]),
+        span=name_span.model_copy(update={"end_line": None, "end_column": None}) if name_span else Span(path=where.path, line=1, column=1),
     )
     return rulebook, dropped
+
+
+def default_name(path: str | None) -> str:
+    """A rulebook without a name is named after its file."""
+    import re
+    from pathlib import Path
+
+    stem = re.sub(r"\W", "_", Path(path).stem) if path else ""
+    return stem if re.match(r"[A-Za-z_]\w*\Z", stem) else "unnamed"
 
 
 def read_fz(text: str, path: str | None = None):

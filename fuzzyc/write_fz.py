@@ -62,25 +62,34 @@ def rule(node: ru.Rule) -> str:
     return text
 
 
-def table(node: ru.RuleTable) -> list[str]:
+def _line(node) -> int | None:
+    return node.span.line if node is not None and node.span is not None else None
+
+
+def table(node: ru.RuleTable) -> list[tuple[int | None, str]]:
+    """The table's lines, each with the source line it came from (for placing comments)."""
     head = f"table {node.output.name}" + (f" weight {number(node.weight)}" if node.weight != 1.0 else "")
-    lines = [head, f"{INDENT}rows " + ", ".join(r.name for r in node.rows), f"{INDENT}columns {node.column.name}"]
+    lines = [
+        (_line(node), head),
+        (_line(node.rows[0]) if node.rows else None, f"{INDENT}rows " + ", ".join(r.name for r in node.rows)),
+        (_line(node.column), f"{INDENT}columns {node.column.name}"),
+    ]
     key_rows = [[k.name for k in e.keys] for e in node.entries]
     cell_rows = [[c.term or "-" for c in e.cells] for e in node.entries]
     n_keys = max([len(node.rows)] + [len(k) for k in key_rows])
     key_widths = [max([len(k[i]) for k in key_rows if i < len(k)] + [0]) for i in range(n_keys)]
-    n_cols = max([len(node.header)] + [len(c) for c in cell_rows])
     header = [h.name for h in node.header]
+    n_cols = max([len(header)] + [len(c) for c in cell_rows])
     col_widths = [max([len(r[i]) for r in cell_rows + [header] if i < len(r)]) for i in range(n_cols)]
     key_text_width = sum(key_widths) + 2 * max(n_keys - 1, 0)
 
     def cells(values):
         return "  ".join(v.ljust(col_widths[i]) for i, v in enumerate(values)).rstrip()
 
-    lines.append(f"{INDENT}{'':{key_text_width}}  |  {cells(header)}".rstrip())
-    for keys, values in zip(key_rows, cell_rows):
+    lines.append((_line(node.header[0]) if node.header else None, f"{INDENT}{'':{key_text_width}}  |  {cells(header)}".rstrip()))
+    for entry, keys, values in zip(node.entries, key_rows, cell_rows):
         key_text = "  ".join(k.ljust(key_widths[i]) for i, k in enumerate(keys))
-        lines.append(f"{INDENT}{key_text:{key_text_width}}  |  {cells(values)}".rstrip())
+        lines.append((_line(entry), f"{INDENT}{key_text:{key_text_width}}  |  {cells(values)}".rstrip()))
     return lines
 
 
@@ -120,20 +129,28 @@ def expression(node) -> str:
 
 
 # ---- the whole rulebook --------------------------------------------------------------
-def write_fz(rulebook: Rulebook) -> str:
-    out = [f"rulebook {rulebook.name}"]
+def write_fz(rulebook: Rulebook, comments: list[tuple[int, bool, str]] | None = None) -> str:
+    """Canonical text. ``comments`` (from ``comments_of`` on the source) are kept: each
+    full-line comment before the statement that followed it, each end-of-line one after its line."""
+    lines = _lines(rulebook)
+    return "\n".join(_with_comments(lines, comments or [])) + "\n"
+
+
+def _lines(rulebook: Rulebook) -> list[tuple[int | None, str]]:
+    out: list[tuple[int | None, str]] = [(_line(rulebook), f"rulebook {rulebook.name}")]
     if rulebook.description:
-        out.append(f"description {string(rulebook.description)}")
+        out.append((None, f"description {string(rulebook.description)}"))
     ops = rulebook.operators
     out += [
-        "",
-        f"system {rulebook.system}",
-        f"and {ops.and_}",
-        f"or {ops.or_}",
-        f"implication {ops.implication}",
-        f"aggregation {ops.aggregation}",
-        f"defuzzify {ops.defuzzifier}",
+        (None, ""),
+        (_line(ops), f"system {rulebook.system}"),
+        (None, f"and {ops.and_}"),
+        (None, f"or {ops.or_}"),
+        (None, f"implication {ops.implication}"),
+        (None, f"aggregation {ops.aggregation}"),
+        (None, f"defuzzify {ops.defuzzifier}"),
     ]
+    previous_had_terms = True
     for var in rulebook.inputs:
         head = f"input {var.name} {range_(var.range)}"
         if var.unit is not None:
@@ -142,32 +159,68 @@ def write_fz(rulebook: Rulebook) -> str:
             head += f" signal {var.signal}"
         if var.out_of_range != "clip":
             head += f" out_of_range {var.out_of_range}"
-        out += ["", head] + _terms(var.terms)
+        # Crisp inputs (no terms) sit together; a block with terms gets a blank line around it.
+        out += ([(None, "")] if previous_had_terms or var.terms else []) + [(_line(var), head)] + _terms(var.terms)
+        previous_had_terms = bool(var.terms)
     for var in rulebook.outputs:
         if isinstance(var, ExpressionOutput):
             head = f"output {var.name}" + (f" {range_(var.range)}" if var.range else "")
             if var.unit is not None:
                 head += f" unit {string(var.unit)}"
-            out += ["", f"{head} = {expression(var.expression)}"]
+            out += [(None, ""), (_line(var), f"{head} = {expression(var.expression)}")]
             continue
         head = f"output {var.name} {range_(var.range)}"
         if var.unit is not None:
             head += f" unit {string(var.unit)}"
         if var.default is not None:
             head += f" default {number(var.default)}"
-        out += ["", head] + _terms(var.terms)
+        out += [(None, ""), (_line(var), head)] + _terms(var.terms)
     previous = None
     for block in rulebook.rules:
         if isinstance(block, ru.RuleTable):
-            out += [""] + table(block)
+            out += [(None, "")] + table(block)
         else:
             if previous != "rule":
-                out.append("")
-            out.append(rule(block))
+                out.append((None, ""))
+            out.append((_line(block), rule(block)))
         previous = block.kind
-    return "\n".join(out) + "\n"
+    return out
 
 
-def _terms(terms) -> list[str]:
+def _terms(terms) -> list[tuple[int | None, str]]:
     width = max((len(t.name) for t in terms), default=0) + 1
-    return [f"{INDENT}{(t.name + ':').ljust(width)} {membership(t.membership)}" for t in terms]
+    return [(_line(t), f"{INDENT}{(t.name + ':').ljust(width)} {membership(t.membership)}") for t in terms]
+
+
+def comments_of(text: str) -> list[tuple[int, bool, str]]:
+    """Every ``#`` comment in ``.fz`` text as (line, is_full_line, text), skipping '#' in strings."""
+    found = []
+    for number_, line in enumerate(text.splitlines(), start=1):
+        in_string, escaped = False, False
+        for i, char in enumerate(line):
+            if in_string:
+                escaped = char == "\\" and not escaped
+                if char == '"' and not escaped:
+                    in_string = False
+            elif char == '"':
+                in_string = True
+            elif char == "#":
+                found.append((number_, not line[:i].strip(), line[i:].rstrip()))
+                break
+    return found
+
+
+def _with_comments(lines, comments) -> list[str]:
+    pending = sorted(comments)
+    out: list[str] = []
+    for anchor, text in lines:
+        if anchor is not None:
+            indent = text[: len(text) - len(text.lstrip())]
+            while pending and pending[0][0] < anchor:
+                out.append(indent + pending.pop(0)[2])
+            while pending and pending[0][0] == anchor:
+                text = f"{text}  {pending.pop(0)[2]}"
+        out.append(text)
+    if pending:
+        out += [""] + [comment for _, _, comment in pending]
+    return out

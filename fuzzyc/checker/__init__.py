@@ -1,0 +1,56 @@
+"""``check(rulebook) -> [Diagnostic]``: every problem with a rulebook's meaning, at once.
+
+Each module here checks one aspect and yields diagnostics; none stops at the first problem.
+The syntax and the structure were checked when the text was read: this sees a whole model.
+
+Codes (stable; ``fuzzyc validate --format json`` reports them):
+
+==================== ========= ===========================================================
+code                 severity  what
+==================== ========= ===========================================================
+bad-name             error     a name is not an identifier, or is a keyword of the language
+duplicate-name       error     two variables, or two terms of one variable, share a name
+bad-range            error     a range is not finite, or its low end is not below its high end
+param-order          error     membership parameters out of order (``triangle(a, b, c)`` needs a <= b <= c)
+degenerate-mf        error     a membership function of zero width, or a non-positive spread
+mf-out-of-range      warning   membership parameters outside the variable's range (error: never inside it)
+never-full           warning   a term never reaches membership 1 inside the range
+coverage-gap         warning   an input interval where every term is 0 (no rule can fire there)
+uncovered-no-default error     ... and an output with no ``default`` to return there
+unused-term          warning   no rule uses a term
+unused-variable      warning   no rule or expression reads an input; no rule concludes an output
+unknown-variable     error     a rule or table names a variable that does not exist
+unknown-term         error     a rule or table names a term its variable does not have
+wrong-role           error     an output in a condition, an input in a conclusion, an expression output concluded
+duplicate-rule       warning   the same rule twice
+conflicting-rules    error     the same condition concluding different terms of one output
+weight-range         error     a rule weight outside [0, 1]
+table-header         error     a table's rows, columns or header repeat or misuse a variable or term
+table-shape          error     a table row with the wrong number of keys or cells
+table-incomplete     error     a table leaves out a row or a column term without marking it
+unknown-signal       error     an expression names neither an input nor an output
+unknown-function     error     an expression calls a function we do not have, or with the wrong arity
+divide-by-zero       error     an expression divides by a literal zero
+cyclic-expression    error     expression outputs that depend on each other
+wrong-system         error     Sugeno terms in a Mamdani system or the other way round, wrong defuzzifier
+no-outputs           error     the rulebook defines no output
+==================== ========= ===========================================================
+"""
+
+from __future__ import annotations
+
+from fuzzyc.checker import coverage, expressions, memberships, names, rules, tables
+from fuzzyc.diagnostics import Diagnostic
+from fuzzyc.model import Rulebook
+
+CHECKS = (names.check, memberships.check, coverage.check, rules.check, tables.check, expressions.check)
+
+
+def check(rulebook: Rulebook, dropped: frozenset = frozenset()) -> list[Diagnostic]:
+    """All diagnostics, sorted by position. ``dropped`` are (variable, term) pairs the reader
+    could not build and already reported; uses of them are not reported again."""
+    found = [d for run in CHECKS for d in run(rulebook)]
+    if dropped:
+        already = {rules.unknown_term_message(variable, term) for variable, term in dropped}
+        found = [d for d in found if not (d.code == "unknown-term" and d.message in already)]
+    return sorted(found, key=Diagnostic.sort_key)

@@ -1,0 +1,127 @@
+"""Files -> checked rulebooks: read the bytes safely, pick the syntax, parse, check.
+
+This is the one choke point where text becomes a model, so every way a file can be wrong
+(missing, a directory, binary, not UTF-8, empty, enormous, a syntax error, a meaning error)
+ends here as diagnostics in one ``RulebookError``, never as a traceback.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from fuzzyc.checker import check
+from fuzzyc.diagnostics import Diagnostic, RulebookError, error
+from fuzzyc.model import Rulebook
+from fuzzyc.node import Span
+
+MAX_BYTES = 8 * 1024 * 1024
+"""The largest rulebook we read: the paper's is 3 KB; anything near this is not a rulebook."""
+
+EXTENSIONS = {".fz": "fz", ".yaml": "yaml", ".yml": "yaml"}
+
+
+def readers():
+    """Format name -> reader ``(text, path) -> (rulebook | None, diagnostics, dropped)``."""
+    from fuzzyc.read_fz import read_fz
+    from fuzzyc.read_yaml import read_yaml
+
+    table = {"fz": read_fz, "yaml": read_yaml}
+    try:  # foreign formats, where present
+        from fuzzyc.interop import READERS
+    except ImportError:
+        READERS = {}
+    table.update(READERS)
+    return table
+
+
+def writers():
+    from fuzzyc.write_fz import write_fz
+    from fuzzyc.write_yaml import write_yaml
+
+    table = {"fz": write_fz, "yaml": write_yaml}
+    try:
+        from fuzzyc.interop import WRITERS
+    except ImportError:
+        WRITERS = {}
+    table.update(WRITERS)
+    return table
+
+
+def format_of(path: str | Path, given: str | None = None) -> str:
+    if given:
+        return given
+    suffix = Path(path).suffix.lower()
+    try:
+        from fuzzyc.interop import EXTENSIONS as FOREIGN
+    except ImportError:
+        FOREIGN = {}
+    return {**EXTENSIONS, **FOREIGN}.get(suffix, "fz")
+
+
+def read_text(path: str | Path) -> tuple[str | None, list[Diagnostic]]:
+    """The file's text, or why it cannot be a rulebook."""
+    name = str(path)
+    where = Span(path=name, line=1, column=1)
+    p = Path(path)
+    try:
+        if p.is_dir():
+            return None, [error("bad-file", "this is a directory, not a rulebook file", where)]
+        size = p.stat().st_size
+        if size > MAX_BYTES:
+            return None, [error("bad-file", f"the file is {size / 1e6:.1f} MB; a rulebook is at most {MAX_BYTES // (1024 * 1024)} MB",
+                                where, "is this the right file?")]
+        data = p.read_bytes()
+    except FileNotFoundError:
+        return None, [error("bad-file", "no such file", Span(path=name, line=0, column=0))]
+    except OSError as exc:
+        return None, [error("bad-file", f"cannot read the file: {exc.strerror or exc}", Span(path=name, line=0, column=0))]
+    return decode(data, name)
+
+
+def decode(data: bytes, name: str | None) -> tuple[str | None, list[Diagnostic]]:
+    where = Span(path=name, line=1, column=1)
+    if b"\x00" in data[:65536]:
+        return None, [error("bad-file", "this is a binary file, not a rulebook", where, "rulebooks are text: .fz or .yaml")]
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        return None, [error("bad-file", f"the file is not UTF-8 text (byte 0x{data[exc.start]:02x})",
+                            Span(path=name, line=line, column=column), "save it as UTF-8")]
+    if not text.strip():
+        return None, [error("empty-file", "the file is empty", where, "start from rulebooks/paper.fz")]
+    return text, []
+
+
+def parse(text: str, format: str = "fz", path: str | None = None):
+    """Text -> (rulebook or None, every diagnostic): reading problems, then the checker's."""
+    table = readers()
+    if format not in table:
+        span = Span(path=path, line=1, column=1)
+        return None, [error("bad-file", f"unknown rulebook format '{format}'", span, "expected one of: " + ", ".join(table))]
+    rulebook, diagnostics, dropped = table[format](text, path)
+    if rulebook is not None:
+        diagnostics = diagnostics + check(rulebook, frozenset(dropped))
+    return rulebook, sorted(diagnostics, key=Diagnostic.sort_key)
+
+
+def loads(text: str, format: str = "fz", path: str | None = None) -> Rulebook:
+    rulebook, diagnostics = parse(text, format, path)
+    if rulebook is None or any(d.severity == "error" for d in diagnostics):
+        raise RulebookError(diagnostics, {path or "<string>": text})
+    return rulebook
+
+
+def load(path: str | Path, format: str | None = None) -> Rulebook:
+    text, problems = read_text(path)
+    if text is None:
+        raise RulebookError(problems)
+    return loads(text, format_of(path, format), str(path))
+
+
+def dumps(rulebook: Rulebook, format: str = "fz") -> str:
+    table = writers()
+    if format not in table:
+        raise ValueError(f"unknown rulebook format '{format}'; expected one of: {', '.join(table)}")
+    return table[format](rulebook)
