@@ -1,0 +1,113 @@
+"""Checkpoints: plain containers of tensors, numbers and strings, so that
+`torch.load(path, weights_only=True)` reads them. Written atomically: temporary file in the same
+directory, fsync, `os.replace`, fsync of the directory, so a crash never leaves half a file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import pickle
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+FORMAT = "fuzzynav-ddpg-checkpoint"
+VERSION = 1
+FILENAME = "checkpoint.pt"
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint that cannot be used; the message is one line for the CLI."""
+
+
+def sha256_text(text: str) -> str:
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def to_plain(value: Any) -> Any:
+    """numpy arrays -> tensors (weights_only refuses numpy), containers recursively."""
+    if isinstance(value, np.ndarray):
+        return torch.from_numpy(np.ascontiguousarray(value))
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, dict):
+        return {k: to_plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return type(value)(to_plain(v) for v in value)
+    return value
+
+
+def save(path: str | Path, payload: dict) -> None:
+    path = Path(path)
+    data = {"format": FORMAT, "version": VERSION, "torch_version": str(torch.__version__), **payload}
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        with open(tmp, "wb") as handle:
+            torch.save(to_plain(data), handle)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    directory = os.open(path.parent, os.O_RDONLY)
+    try:
+        os.fsync(directory)
+    finally:
+        os.close(directory)
+
+
+def load(path: str | Path) -> dict:
+    path = Path(path)
+    if path.is_dir():
+        path = path / FILENAME
+    if not path.exists():
+        raise CheckpointError(f"no checkpoint at {path}")
+    if not zipfile.is_zipfile(path):
+        raise CheckpointError(f"checkpoint {path} is truncated or corrupt (not a complete torch archive)")
+    try:  # every member's CRC32, so flipped bytes inside a tensor are caught too
+        with zipfile.ZipFile(path) as archive:
+            damaged = archive.testzip()
+    except (zipfile.BadZipFile, OSError, EOFError, ValueError) as error:
+        damaged = str(error) or type(error).__name__
+    if damaged is not None:
+        raise CheckpointError(f"checkpoint {path} is corrupt (checksum mismatch in {damaged})")
+    try:
+        data = torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError:
+        raise CheckpointError(
+            f"checkpoint {path} holds objects other than plain containers and tensors; refusing to load it"
+        ) from None
+    except (RuntimeError, EOFError, zipfile.BadZipFile, ValueError, OSError, KeyError) as error:
+        reason = (str(error).strip().splitlines() or [type(error).__name__])[0][:120]
+        raise CheckpointError(f"checkpoint {path} is truncated or corrupt ({reason})") from None
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise CheckpointError(f"{path} is not a fuzzynav DDPG checkpoint")
+    if data.get("version") != VERSION:
+        raise CheckpointError(f"checkpoint {path} has format version {data.get('version')}, expected {VERSION}")
+    for key in ("config", "obs_dim", "act_dim", "agent"):
+        if key not in data:
+            raise CheckpointError(f"checkpoint {path} lacks {key!r} (corrupt or from another tool)")
+    return data
+
+
+def check_compatible(data: dict, obs_dim: int, act_dim: int, where: str) -> None:
+    if int(data["obs_dim"]) != obs_dim or int(data["act_dim"]) != act_dim:
+        raise CheckpointError(
+            f"checkpoint was trained on observations of size {data['obs_dim']} and actions of size "
+            f"{data['act_dim']}, but {where} has {obs_dim} and {act_dim}"
+        )
+
+
+def generator_state(rng: np.random.Generator) -> dict:
+    return rng.bit_generator.state
+
+
+def restore_generator(state: dict) -> np.random.Generator:
+    bit_generator = getattr(np.random, state["bit_generator"])()
+    bit_generator.state = state
+    return np.random.Generator(bit_generator)

@@ -1,0 +1,234 @@
+"""`fuzzynav train` and `fuzzynav evaluate`.
+
+Every failure a user can cause (bad option, unreadable or corrupt checkpoint, wrong rulebook,
+an env that cannot be built) is one line on stderr and exit status 1; Ctrl-C during training
+saves a checkpoint and exits 130.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from agents import checkpoint, rundir
+from agents.config import (
+    PRESETS,
+    Config,
+    ConfigError,
+    apply_overrides,
+    load_file,
+    parse_value,
+    preset,
+)
+from agents.envs import TASK_ENV_IDS, EnvError
+
+EXIT_ERROR = 1
+EXIT_INTERRUPTED = 130
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="fuzzynav", description="Train and evaluate DDPG navigation agents.")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    train = commands.add_parser("train", help="train a DDPG agent", description="Train a DDPG agent.")
+    _env_options(train)
+    budget = train.add_argument_group("budget (with --resume: this many more)")
+    budget.add_argument("--episodes", type=int, help="stop after N episodes")
+    budget.add_argument("--steps", type=int, help="stop after N environment steps")
+    train.add_argument("--seed", type=int, help="the run's seed (default 0)")
+    train.add_argument("--out", type=Path, help="run directory to create")
+    train.add_argument("--resume", type=Path, metavar="DIR", help="continue the run in DIR from its checkpoint")
+    train.add_argument("--force", action="store_true", help="reuse a non-empty --out, deleting its old run files")
+    train.add_argument("--preset", choices=sorted(PRESETS), default="default", help="hyperparameter preset")
+    train.add_argument("--config", type=Path, help="YAML or JSON file of config overrides")
+    train.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override one config field")
+    train.add_argument("--num-envs", type=int, help="sub-environments stepped together")
+    train.add_argument("--checkpoint-every", type=int, metavar="K", help="checkpoint every K episodes")
+    train.add_argument("--stop-average-reward", type=float, metavar="R", help="stop when the windowed average reaches R")
+    train.add_argument("--threads", type=int, help="torch intra-op threads (default 1)")
+    train.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    evaluate = commands.add_parser("evaluate", help="evaluate a trained agent", description="Evaluate a trained agent.")
+    evaluate.add_argument("run", type=Path, metavar="DIR", help="run directory (or checkpoint file)")
+    evaluate.add_argument("--maps", help="comma-separated maps: names (simple, complex, office, random:SEED) or YAML paths")
+    evaluate.add_argument("--tasks", type=int, default=6000, help="navigation tasks per map (default 6000)")
+    evaluate.add_argument("--seed", type=int, default=12345, help="seed of the task starts (default 12345)")
+    evaluate.add_argument("--num-envs", type=int, default=64, help="sub-environments stepped together (default 64)")
+    evaluate.add_argument("--rulebook", help="use this rulebook instead of the one stored with the run")
+    evaluate.add_argument("--task", choices=sorted(TASK_ENV_IDS), help="override the run's task")
+    evaluate.add_argument("--env", help="override the run's gymnasium env id")
+    evaluate.add_argument("--trajectories", type=int, default=20, help="sample trajectories drawn per map")
+    evaluate.add_argument("--out", type=Path, help="where to write results (default: the run directory)")
+    evaluate.add_argument("--threads", type=int, default=1, help="torch intra-op threads (default 1)")
+    evaluate.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser
+
+
+def _env_options(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("environment")
+    group.add_argument("--rulebook", help="reward rulebook file (.fz or .yaml)")
+    group.add_argument("--map", help="map name (simple, complex, office, random:SEED) or ROS map YAML path")
+    group.add_argument("--task", choices=sorted(TASK_ENV_IDS), help="fuzzynav task (default avoid)")
+    group.add_argument("--env", help="any gymnasium env id instead of the fuzzynav task (e.g. Pendulum-v1)")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "train":
+            return run_train(args)
+        return run_evaluate(args)
+    except (ConfigError, checkpoint.CheckpointError, rundir.RunDirError, EnvError) as error:
+        print(f"fuzzynav: error: {error}", file=sys.stderr)
+        return EXIT_ERROR
+    except OSError as error:
+        print(f"fuzzynav: error: {error.strerror or error}: {error.filename or ''}".rstrip(": "), file=sys.stderr)
+        return EXIT_ERROR
+
+
+# --- train ------------------------------------------------------------------------------------
+def run_train(args: argparse.Namespace) -> int:
+    from agents.progress import Progress
+    from agents.train import Interrupted, train
+
+    if args.resume is not None:
+        run, config, data, rulebook_sha = _resume_config(args)
+    else:
+        if args.out is None:
+            raise ConfigError("train needs --out DIR (or --resume DIR)")
+        run = args.out
+        config = _new_config(args)
+        rundir.prepare_new(run, args.force)
+        rulebook_sha = None
+        if config.env_kwargs.get("rulebook"):
+            _, rulebook_sha = rundir.store_rulebook(run, config.env_kwargs["rulebook"])
+        data = None
+    rundir.write_json(run / rundir.CONFIG, config.to_dict())
+
+    progress = Progress(config.episodes, config.steps, enabled=not args.no_progress)
+    try:
+        result = train(config, run, resume=data, rulebook_sha256=rulebook_sha, progress=progress)
+    except Interrupted as stop:
+        print(
+            f"\nfuzzynav: interrupted; checkpoint saved to {stop}. Continue with: fuzzynav train --resume {run}",
+            file=sys.stderr,
+        )
+        _plot_training(run, config)
+        return EXIT_INTERRUPTED
+    _plot_training(run, config)
+    c = result.counters
+    print(
+        f"stopped on {result.reason}: {c.episodes} episodes, {c.global_step} steps, "
+        f"average reward {result.average_reward:.3f}; run directory {run}"
+    )
+    return 0
+
+
+def _new_config(args: argparse.Namespace) -> Config:
+    config = preset(args.preset)
+    overrides: dict = {}
+    if args.config is not None:
+        overrides.update(load_file(args.config))
+    if args.env is not None:
+        overrides["env_id"] = args.env
+    elif args.task is not None or "env_id" not in overrides:
+        overrides["env_id"] = TASK_ENV_IDS[args.task or "avoid"]
+    env_kwargs = dict(overrides.get("env_kwargs", config.env_kwargs))
+    if args.map is not None:
+        env_kwargs["map"] = args.map
+    if args.rulebook is not None:
+        env_kwargs["rulebook"] = str(Path(args.rulebook))
+    overrides["env_kwargs"] = env_kwargs
+    overrides.update(_flag_overrides(args))
+    if args.episodes is not None or args.steps is not None:
+        overrides["episodes"] = args.episodes
+        overrides["steps"] = args.steps
+    for item in args.set:
+        key, value = _split_setting(item)
+        overrides[key] = parse_value(config, key, value)
+    return apply_overrides(config, overrides)
+
+
+def _flag_overrides(args: argparse.Namespace) -> dict:
+    flags = {
+        "seed": args.seed,
+        "num_envs": args.num_envs,
+        "checkpoint_every": args.checkpoint_every,
+        "stop_average_reward": args.stop_average_reward,
+        "torch_threads": args.threads,
+    }
+    return {k: v for k, v in flags.items() if v is not None}
+
+
+def _resume_config(args: argparse.Namespace):
+    run = args.resume
+    if args.out is not None and args.out.resolve() != run.resolve():
+        raise ConfigError("--resume continues in its own directory; drop --out")
+    for option in ("env", "map", "task", "config", "seed", "num_envs"):
+        if getattr(args, option) is not None:
+            raise ConfigError(f"--{option.replace('_', '-')} cannot change on --resume (the run keeps its own)")
+    data = checkpoint.load(run)
+    config = Config.from_dict(data["config"])
+    path, rulebook_sha, note = rundir.rulebook_for(run, data.get("rulebook_sha256"), args.rulebook)
+    if note:
+        print(f"fuzzynav: {note}", file=sys.stderr)
+    if not data.get("exact", False):
+        print("fuzzynav: note: this checkpoint was taken mid-episode; the interrupted episodes start over", file=sys.stderr)
+    overrides: dict = {}
+    if path is not None:
+        overrides["env_kwargs"] = {**config.env_kwargs, "rulebook": path}
+    counters = data["counters"]
+    if args.episodes is not None or args.steps is not None:
+        overrides["episodes"] = None if args.episodes is None else counters["episodes"] + args.episodes
+        overrides["steps"] = None if args.steps is None else counters["global_step"] + args.steps
+    overrides.update(_flag_overrides(args))
+    for item in args.set:
+        key, value = _split_setting(item)
+        overrides[key] = parse_value(config, key, value)
+    config = apply_overrides(config, overrides)
+    finished = (config.episodes is not None and counters["episodes"] >= config.episodes) or (
+        config.steps is not None and counters["global_step"] >= config.steps
+    )
+    if finished:
+        raise ConfigError(
+            f"{run} already finished its budget ({counters['episodes']} episodes, {counters['global_step']} steps); "
+            "pass --episodes N or --steps N to train that much more"
+        )
+    rundir.truncate_log(run, counters["episodes"])
+    return run, config, data, rulebook_sha
+
+
+def _split_setting(item: str) -> tuple[str, str]:
+    key, sep, value = item.partition("=")
+    if not sep or not key.strip():
+        raise ConfigError(f"--set needs KEY=VALUE, got {item!r}")
+    return key.strip().replace("-", "_"), value
+
+
+def _plot_training(run: Path, config: Config) -> None:
+    from agents import plots
+
+    records = rundir.read_log(run)
+    if not records:
+        return
+    try:
+        plots.training_curves(records, run / rundir.CURVES, title=f"{config.env_id} {config.env_kwargs.get('map', '')}".strip())
+    except plots.PlotUnavailable as hint:
+        print(f"fuzzynav: {hint}", file=sys.stderr)
+
+
+# --- evaluate ---------------------------------------------------------------------------------
+def run_evaluate(args: argparse.Namespace) -> int:
+    from agents.evaluate import evaluate_run
+
+    if args.tasks < 1:
+        raise ConfigError("--tasks must be >= 1")
+    if args.num_envs < 1:
+        raise ConfigError("--num-envs must be >= 1")
+    evaluate_run(args)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,120 @@
+"""The agent's only door to a simulator: gymnasium ids, Box spaces, vector envs, seeded resets.
+
+Every episode is started by us with `reset(seed=episode_seed(...))` (the `reset_mask` option of
+gymnasium 1.x vector envs), so an episode's start depends only on the run seed and the episode's
+index. That is what makes resume exact and evaluation independent of `num_envs`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+TASK_ENV_IDS = {"avoid": "fuzzynav/Avoid-v0", "goal": "fuzzynav/Goal-v0"}
+
+
+class EnvError(RuntimeError):
+    """The environment cannot be built or does not fit the agent; printed as one line."""
+
+
+def episode_seed(run_seed: int, index: int) -> int:
+    """A well-mixed 32-bit seed for episode (or evaluation task) number `index`."""
+    return int(np.random.SeedSequence([int(run_seed), int(index)]).generate_state(1)[0])
+
+
+def make_envs(env_id: str, num_envs: int, env_kwargs: dict[str, Any]) -> gymnasium.vector.VectorEnv:
+    """A vector env: the env's native one when it registers a vector entry point, else sync.
+
+    `module:Env-v0` imports `module` first (gymnasium's convention), so any registered env works."""
+    if ":" in env_id:
+        module, _, env_id = env_id.rpartition(":")
+        try:
+            importlib.import_module(module)
+        except ImportError as error:
+            raise EnvError(f"cannot import {module!r} for the environment: {error}") from None
+    try:
+        spec = gymnasium.spec(env_id)
+    except gymnasium.error.Error as error:
+        raise EnvError(f"unknown environment {env_id!r}: {error}") from None
+    mode = "vector_entry_point" if spec.vector_entry_point is not None else "sync"
+    try:
+        envs = gymnasium.make_vec(env_id, num_envs=num_envs, vectorization_mode=mode, **env_kwargs)
+    except Exception as error:  # foreign code (simulator, rulebook compiler): report, don't crash
+        reason = (str(error).strip().splitlines() or [""])[0]
+        raise EnvError(f"cannot make {env_id} with {env_kwargs}: {type(error).__name__}: {reason}") from None
+    check_spaces(envs, env_id)
+    mode = envs.metadata.get("autoreset_mode")
+    if mode is not None and getattr(mode, "name", str(mode)) == "SAME_STEP":
+        raise EnvError(f"{env_id}: autoreset mode SAME_STEP is not supported (NEXT_STEP or DISABLED)")
+    return envs
+
+
+def check_spaces(envs: gymnasium.vector.VectorEnv, env_id: str) -> None:
+    obs_space, act_space = envs.single_observation_space, envs.single_action_space
+    if not isinstance(obs_space, gymnasium.spaces.Box) or len(obs_space.shape) != 1:
+        raise EnvError(f"{env_id}: DDPG needs a flat Box observation space, got {obs_space}")
+    if not isinstance(act_space, gymnasium.spaces.Box) or len(act_space.shape) != 1:
+        raise EnvError(f"{env_id}: DDPG needs a flat Box action space, got {act_space}")
+    if not (np.all(np.isfinite(act_space.low)) and np.all(np.isfinite(act_space.high))):
+        raise EnvError(f"{env_id}: the action space must be bounded, got {act_space}")
+
+
+def dims(envs: gymnasium.vector.VectorEnv) -> tuple[int, int]:
+    return int(envs.single_observation_space.shape[0]), int(envs.single_action_space.shape[0])
+
+
+class ActionScale:
+    """The actor works in [-1, 1]; the env gets its own Box bounds (identity for fuzzynav)."""
+
+    def __init__(self, space: gymnasium.spaces.Box):
+        self.low = space.low.astype(np.float32)
+        self.high = space.high.astype(np.float32)
+        self.identity = bool(np.all(self.low == -1.0) and np.all(self.high == 1.0))
+
+    def __call__(self, action: np.ndarray) -> np.ndarray:
+        if self.identity:
+            return action
+        return self.low + (action + 1.0) * 0.5 * (self.high - self.low)
+
+
+def reset_some(envs, mask: np.ndarray, seeds, obs: np.ndarray) -> dict:
+    """Reset the sub-envs in `mask` with their seeds, writing their first observations into obs.
+
+    Returns the reset infos (arrays over all sub-envs, meaningful where `mask`)."""
+    if mask.all():
+        new_obs, infos = envs.reset(seed=[int(s) for s in seeds])
+        obs[:] = new_obs
+        return infos
+    full_seeds = [int(s) if m else None for s, m in zip(seeds, mask)]
+    try:
+        new_obs, infos = envs.reset(seed=full_seeds, options={"reset_mask": mask.copy()})
+    except (TypeError, KeyError, ValueError) as error:
+        raise EnvError(
+            f"this vector env cannot reset single sub-envs (options['reset_mask']): {error}; "
+            "use one sub-env (num_envs=1)"
+        ) from None
+    obs[mask] = np.asarray(new_obs)[mask]
+    return infos
+
+
+def info_array(info: dict, key: str, num_envs: int, dtype=np.float64, default=np.nan) -> np.ndarray:
+    """info[key] of a vector step as an array [N] (default where a sub-env did not report it)."""
+    out = np.full(num_envs, default, dtype=dtype)
+    if key in info:
+        values = np.asarray(info[key])
+        present = np.asarray(info.get("_" + key, np.ones(num_envs, dtype=bool)), dtype=bool)
+        out[present] = values.reshape(num_envs, *values.shape[1:])[present] if values.ndim else values
+    return out
+
+
+def info_rows(info: dict, key: str, num_envs: int, width: int) -> np.ndarray | None:
+    """info[key] with a trailing dimension (e.g. pose [N, 3]); None when absent."""
+    if key not in info:
+        return None
+    values = np.asarray(info[key], dtype=np.float64)
+    if values.ndim == 1 and values.shape[0] == width and num_envs != width:
+        values = values[None, :]
+    return values.reshape(num_envs, -1)[:, :width]

@@ -1,0 +1,199 @@
+"""`fuzzynav evaluate`: the deterministic policy on N navigation tasks per map (SPEC section 4).
+
+Task k starts from `reset(seed=episode_seed(seed, k))`, so the task set depends only on the seed,
+not on how many sub-envs run it. A task succeeds when the env reports `success` (fallback: it
+reached the time limit without terminating); path length and execution time are averaged over
+the successful tasks, as the paper does.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from agents import checkpoint, rundir
+from agents.config import Config
+from agents.envs import TASK_ENV_IDS, dims, episode_seed, info_array, info_rows, make_envs, reset_some, ActionScale
+from agents.metrics import summarise_tasks
+from agents.networks import Actor
+from agents.progress import Progress
+
+
+def evaluate_run(args) -> dict:
+    data = checkpoint.load(args.run)
+    run = args.run if args.run.is_dir() else args.run.parent
+    out = args.out or run
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(args.threads)
+    config = Config.from_dict(data["config"])
+    path, _, note = rundir.rulebook_for(run, data.get("rulebook_sha256"), args.rulebook)
+    if note:
+        print(f"fuzzynav: {note}", file=sys.stderr)
+    env_id = args.env or (TASK_ENV_IDS[args.task] if args.task else config.env_id)
+    env_kwargs = dict(config.env_kwargs)
+    if path is not None:
+        env_kwargs["rulebook"] = path
+    maps = [m.strip() for m in args.maps.split(",") if m.strip()] if args.maps else [env_kwargs.get("map")]
+
+    actor = Actor(int(data["obs_dim"]), int(data["act_dim"]), list(config.actor_hidden))
+    actor.load_state_dict(data["agent"]["actor"])
+    actor.eval()
+
+    results = {}
+    for map_name in maps:
+        kwargs = dict(env_kwargs)
+        if map_name is not None:
+            kwargs["map"] = map_name
+        label = map_name or env_id
+        progress = Progress(args.tasks, None, enabled=not args.no_progress, unit="task")
+        summary, samples = evaluate_map(
+            actor, data, env_id, kwargs, args.tasks, args.seed, args.num_envs, args.trajectories, progress
+        )
+        progress.close()
+        summary.update({"map": label, "env_id": env_id, "seed": args.seed})
+        picture = out / f"trajectories-{_file_label(label)}.png"
+        summary["trajectories_png"] = _draw(samples, picture, label, summary, map_name)
+        results[label] = summary
+
+    report = {"run": str(run), "checkpoint_episodes": data["counters"]["episodes"], "maps": results}
+    rundir.write_json(out / "evaluation.json", report)
+    table = markdown_table(results)
+    (out / "evaluation.md").write_text(table)
+    print(table, end="")
+    return report
+
+
+def evaluate_map(actor, data, env_id, kwargs, tasks, seed, num_envs, keep_paths, progress):
+    envs = make_envs(env_id, min(num_envs, tasks), kwargs)
+    n = envs.num_envs
+    obs_dim, act_dim = dims(envs)
+    checkpoint.check_compatible(data, obs_dim, act_dim, f"{env_id} {kwargs}")
+    scale = ActionScale(envs.single_action_space)
+
+    start = time.perf_counter()
+    slot_task = np.arange(n)
+    active = np.ones(n, dtype=bool)
+    next_task = n
+    obs = np.zeros((n, obs_dim), dtype=np.float32)
+    first_infos = reset_some(envs, active, [episode_seed(seed, k) for k in slot_task], obs)
+    reward = np.zeros(n)
+    length = np.zeros(n, dtype=np.int64)
+    paths: dict[int, list] = {}
+    _start_paths(paths, first_infos, np.ones(n, dtype=bool), slot_task, keep_paths, n)
+    results: list[dict] = []
+    successes = 0
+    steps = 0
+
+    with torch.no_grad():
+        while active.any():
+            actions = actor(torch.from_numpy(obs)).numpy()
+            next_obs, rewards, terminated, truncated, info = envs.step(scale(actions))
+            obs = np.asarray(next_obs, dtype=np.float32).copy()
+            reward += rewards
+            length += 1
+            steps += n
+            poses = info_rows(info, "pose", n, 3)
+            if poses is not None:
+                for i, k in enumerate(slot_task):
+                    if active[i] and k in paths:
+                        paths[k].append((float(poses[i, 0]), float(poses[i, 1])))
+            done = np.logical_or(terminated, truncated) & active
+            if not done.any():
+                continue
+            success = info_array(info, "success", n) if "success" in info else None
+            collision = info_array(info, "collision", n) if "collision" in info else None
+            path_length = info_array(info, "path_length", n)
+            elapsed = info_array(info, "elapsed_time", n)
+            for i in np.flatnonzero(done):
+                ok = bool(success[i]) if success is not None and not np.isnan(success[i]) else bool(truncated[i] and not terminated[i])
+                hit = bool(collision[i]) if collision is not None and not np.isnan(collision[i]) else bool(terminated[i] and not ok)
+                results.append(
+                    {
+                        "task": int(slot_task[i]),
+                        "success": ok,
+                        "collision": hit,
+                        "path_length": _finite(path_length[i]),
+                        "elapsed_time": _finite(elapsed[i]),
+                        "length": int(length[i]),
+                        "reward": float(reward[i]),
+                    }
+                )
+                successes += ok
+                if slot_task[i] in paths:
+                    paths[slot_task[i]] = {"xy": paths[slot_task[i]], "success": ok, "collision": hit}
+                if next_task < tasks:
+                    slot_task[i] = next_task
+                    next_task += 1
+                else:
+                    active[i] = False
+            restart = done & active
+            if restart.any():
+                infos = reset_some(envs, restart, [episode_seed(seed, k) for k in slot_task], obs)
+                _start_paths(paths, infos, restart, slot_task, keep_paths, n)
+                reward[restart] = 0.0
+                length[restart] = 0
+            progress.update(len(results), steps, float(np.mean([r["reward"] for r in results])), successes / len(results))
+    wall = time.perf_counter() - start
+    envs.close()
+    results.sort(key=lambda r: r["task"])
+    summary = summarise_tasks(results, wall)
+    summary["env_steps"] = int(sum(r["length"] for r in results))
+    summary["env_steps_per_s"] = summary["env_steps"] / wall if wall > 0 else None
+    samples = [p for k, p in sorted(paths.items()) if isinstance(p, dict)]
+    return summary, samples
+
+
+def _start_paths(paths, infos, mask, slot_task, keep, n) -> None:
+    poses = info_rows(infos or {}, "pose", n, 3)
+    for i in np.flatnonzero(mask):
+        k = int(slot_task[i])
+        if k < keep:
+            paths[k] = [] if poses is None else [(float(poses[i, 0]), float(poses[i, 1]))]
+
+
+def _finite(value) -> float | None:
+    return float(value) if value is not None and math.isfinite(value) else None
+
+
+def _file_label(label: str) -> str:
+    stem = Path(label).stem if label.endswith((".yaml", ".yml")) else label
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", stem).strip("-") or "map"
+
+
+def _draw(samples, picture: Path, label: str, summary: dict, map_name: str | None) -> str | None:
+    from agents import plots
+
+    if not samples or not any(s["xy"] for s in samples):
+        return None
+    title = f"{label}: success {100 * summary['success_rate']:.1f}% of {summary['tasks']} tasks"
+    yaml_path = map_name if map_name and map_name.endswith((".yaml", ".yml")) else None
+    try:
+        return str(plots.trajectories(samples, picture, title, map_yaml=yaml_path))
+    except plots.PlotUnavailable as hint:
+        print(f"fuzzynav: {hint}", file=sys.stderr)
+        return None
+
+
+def _fmt(value, pattern: str) -> str:
+    return "-" if value is None else pattern.format(value)
+
+
+def markdown_table(results: dict) -> str:
+    lines = [
+        "| map | tasks | success rate [95% CI] | collision rate | avg path length (m) | avg execution time (s) | wall time / task (ms) |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for label, s in results.items():
+        low, high = s["success_rate_ci95"]
+        lines.append(
+            f"| {label} | {s['tasks']} | {s['success_rate']:.3f} [{low:.3f}, {high:.3f}] | "
+            f"{_fmt(s['collision_rate'], '{:.3f}')} | {_fmt(s['average_path_length_m'], '{:.2f}')} | "
+            f"{_fmt(s['average_execution_time_s'], '{:.1f}')} | {_fmt(1e3 * s['wall_time_per_task_s'], '{:.2f}')} |"
+        )
+    return "\n".join(lines) + "\n"

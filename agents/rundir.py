@@ -1,0 +1,118 @@
+"""The run directory: what a training run leaves behind, and the checks before reusing one.
+
+    config.json        the full Config
+    rulebook.<ext>     the rulebook text trained with, and rulebook.sha256 its hash
+    training.jsonl     one JSON record per finished episode
+    checkpoint.pt      the latest checkpoint (agent, optimisers, buffer, noise, RNG states)
+    training.png       the paper's Fig. 5 curves
+    evaluation.json / evaluation.md / trajectories-MAP.png   written by `fuzzynav evaluate`
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from agents.checkpoint import FILENAME as CHECKPOINT, sha256_text
+
+CONFIG = "config.json"
+LOG = "training.jsonl"
+CURVES = "training.png"
+RULEBOOK_HASH = "rulebook.sha256"
+OUR_FILES = (CONFIG, LOG, CHECKPOINT, CURVES, RULEBOOK_HASH, "evaluation.json", "evaluation.md")
+
+
+class RunDirError(RuntimeError):
+    """A run directory that cannot be used as asked; one line for the CLI."""
+
+
+def prepare_new(out: Path, force: bool) -> None:
+    """Create `out`, refusing a non-empty one unless forced (then only our own files go)."""
+    if out.exists() and not out.is_dir():
+        raise RunDirError(f"--out {out} exists and is not a directory")
+    if out.exists() and any(out.iterdir()):
+        if not force:
+            raise RunDirError(f"--out {out} is not empty; use --resume {out} to continue or --force to start over")
+        for path in out.iterdir():
+            if path.name in OUR_FILES or path.name.startswith(("rulebook.", "trajectories-", ".checkpoint.pt.tmp")):
+                path.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+
+
+def write_json(path: Path, data) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+    os.replace(tmp, path)
+
+
+def store_rulebook(out: Path, rulebook: str | Path) -> tuple[Path, str]:
+    """Copy the rulebook's text into the run directory; return the copy and its sha256."""
+    source = Path(rulebook)
+    try:
+        text = source.read_text(encoding="utf-8")
+    except OSError as error:
+        raise RunDirError(f"cannot read rulebook {source}: {error.strerror}") from None
+    copy = out / ("rulebook" + (source.suffix or ".txt"))
+    if copy.resolve() != source.resolve():
+        copy.write_text(text, encoding="utf-8")
+    digest = sha256_text(text)
+    (out / RULEBOOK_HASH).write_text(f"{digest}  {copy.name}\n")
+    return copy, digest
+
+
+def stored_rulebook(run: Path) -> Path | None:
+    copies = sorted(p for p in run.glob("rulebook.*") if p.name != RULEBOOK_HASH)
+    return copies[0] if copies else None
+
+
+def rulebook_for(run: Path, trained_hash: str | None, override: str | None) -> tuple[str | None, str | None, str | None]:
+    """Pick the rulebook to rebuild the env with: `override` if given (a differing hash is then
+    allowed and reported), else the run's stored copy, which must still hash as trained.
+
+    Returns (path, sha256, note)."""
+    if override is not None:
+        try:
+            text = Path(override).read_text(encoding="utf-8")
+        except OSError as error:
+            raise RunDirError(f"cannot read rulebook {override}: {error.strerror}") from None
+        digest = sha256_text(text)
+        note = None
+        if trained_hash and digest != trained_hash:
+            note = f"note: {override} differs from the rulebook this agent was trained with (sha256 {trained_hash[:12]}...)"
+        return str(override), digest, note
+    if trained_hash is None:
+        return None, None, None
+    copy = stored_rulebook(run)
+    if copy is None:
+        raise RunDirError(f"{run} has no stored rulebook; pass --rulebook FILE")
+    digest = sha256_text(copy.read_text(encoding="utf-8"))
+    if digest != trained_hash:
+        raise RunDirError(
+            f"rulebook {copy} has sha256 {digest[:12]}... but the checkpoint was trained with "
+            f"{trained_hash[:12]}...; pass --rulebook FILE to use another rulebook on purpose"
+        )
+    return str(copy), digest, None
+
+
+def read_log(run: Path) -> list[dict]:
+    path = run / LOG
+    if not path.exists():
+        return []
+    records = []
+    for line in path.read_text().splitlines():
+        if line.strip():
+            try:
+                records.append(json.loads(line))
+            except json.JSONDecodeError:
+                break  # a line cut by a crash: everything before it is good
+    return records
+
+
+def truncate_log(run: Path, episodes: int) -> list[dict]:
+    """Keep the records up to the checkpoint's episode count (a crash may have logged more)."""
+    records = [r for r in read_log(run) if r["episode"] <= episodes]
+    tmp = run / (LOG + ".tmp")
+    tmp.write_text("".join(json.dumps(r) + "\n" for r in records))
+    os.replace(tmp, run / LOG)
+    return records
