@@ -1,0 +1,213 @@
+"""The batched world: N robots on one map, one lidar, one step function.
+
+Both the single env (N = 1) and the vector env drive this class, so physics, sensing, signals
+and episode rules exist once. Every robot owns its random generator, and draws from it in the
+same order whatever the batch around it: N robots seeded s, s+1, ... behave exactly like N
+single envs seeded the same way.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from sim.grid import OccupancyGrid
+from sim.lidar import Lidar, LidarConfig
+from sim.robot import RobotConfig, body_hits, command, move
+
+TASKS = ("avoid", "goal")
+
+SIGNALS = {
+    "linear_speed": "commanded linear speed v of the action being rewarded, m/s (the MathWorks "
+                    "model reads it one sample late, i.e. the command that led to this state)",
+    "angular_speed": "commanded angular speed w of the action being rewarded, rad/s",
+    "obstacle_distance": "smallest lidar reading, m (no return counts as max range)",
+    "front_distance": "reading of the beam closest to the heading, m",
+    "goal_distance": "distance from the robot to its goal, m (0 in Avoid)",
+    "goal_bearing": "goal direction relative to the heading, rad in (-pi, pi] (0 in Avoid)",
+    "progress": "decrease of the goal distance over the step, m (0 in Avoid)",
+    "collision": "1.0 if the step ended in a collision, else 0.0",
+    "elapsed_time": "simulated time since the episode started, s",
+    "path_length": "distance driven since the episode started, m",
+}
+
+_NOISE_BLOCK = 256  # steps of lidar noise drawn per generator call: one call per robot per block
+
+
+class NavCore:
+    """State and rules of N robots. Arrays are indexed by robot."""
+
+    def __init__(self, grid: OccupancyGrid, num_robots: int, task: str = "avoid",
+                 lidar: LidarConfig = LidarConfig(), robot: RobotConfig = RobotConfig(),
+                 max_episode_steps: int | None = 1000, goal_tolerance: float = 0.5,
+                 min_goal_distance: float = 1.0):
+        if task not in TASKS:
+            raise ValueError(f"task must be one of {TASKS}, got {task!r}")
+        self.grid, self.n, self.task = grid, int(num_robots), task
+        self.lidar, self.robot = Lidar(grid, lidar), robot
+        self.max_episode_steps = max_episode_steps
+        self.goal_tolerance, self.min_goal_distance = goal_tolerance, min_goal_distance
+        self.front_beam = int(np.argmin(np.abs(self.lidar.angles)))
+        free = grid.free_cells
+        if len(free) == 0:
+            raise ValueError(f"{grid.name}: the map has no free cell to start in")
+        self._free_xy = np.stack(grid.cell_to_world(free[:, 0], free[:, 1]), axis=1)  # cell centres
+        n, b = self.n, lidar.beams
+        self.rngs: list[np.random.Generator | None] = [None] * n
+        self.pose = np.zeros((n, 3))
+        self.goal = np.zeros((n, 2))
+        self.readings = np.full((n, b), lidar.max_range)
+        self.path_length = np.zeros(n)
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.collision = np.zeros(n, dtype=bool)
+        self.success = np.zeros(n, dtype=bool)
+        self.signals = {name: np.zeros(n) for name in SIGNALS}
+        self._noise = np.zeros((n, _NOISE_BLOCK, b))
+        self._cursor = np.full(n, _NOISE_BLOCK)
+        self._rows = np.arange(n)
+
+    # ---- episodes ------------------------------------------------------------------------------
+    def reset(self, ids: np.ndarray, rngs=None) -> None:
+        """Start new episodes for robots ``ids``. ``rngs`` (one per id) sets their generators; a
+        new generator (a reseed) drops the noise buffered from the old one."""
+        ids = np.asarray(ids, dtype=np.intp)
+        if rngs is not None:
+            for i, rng in zip(ids, rngs):
+                if rng is not self.rngs[i]:
+                    self.rngs[i] = rng
+                    self._cursor[i] = _NOISE_BLOCK
+        pose, ranges = self._sample_starts(ids)
+        self.pose[ids] = pose
+        if self.task == "goal":
+            self.goal[ids] = self._sample_goals(ids, pose)
+        self.path_length[ids] = 0.0
+        self.steps[ids] = 0
+        self.collision[ids] = False
+        self.success[ids] = False
+        self.readings[ids] = self.lidar.add_noise(ranges, self._draw_noise(ids))
+        zero = np.zeros(len(ids))
+        self._update_signals(ids, zero, zero, zero)
+        self.signals["progress"][ids] = 0.0
+
+    def _sample_starts(self, ids):
+        """Uniform over the free area and heading (the same distribution as uniform over the map
+        with free-cell rejection), resampled until every beam reads >= start_clearance."""
+        pose = np.zeros((len(ids), 3))
+        ranges = np.zeros((len(ids), self.lidar.config.beams))
+        pending = np.arange(len(ids))
+        tries = 16
+        for _ in range(1000):
+            cand = np.stack([self._candidates(ids[j], tries) for j in pending])  # [p, tries, 3]
+            flat = cand.reshape(-1, 3)
+            r = self.lidar.ranges(flat)
+            ok = r.min(1) >= self.robot.start_clearance
+            if self.robot.body_radius > 0:
+                ok &= ~body_hits(self.grid, flat[:, :2], self.robot.body_radius)
+            ok = ok.reshape(len(pending), tries)
+            found = ok.any(1)
+            first = ok.argmax(1)
+            pose[pending[found]] = cand[found, first[found]]
+            ranges[pending[found]] = r.reshape(len(pending), tries, -1)[found, first[found]]
+            pending = pending[~found]
+            if pending.size == 0:
+                return pose, ranges
+        raise ValueError(f"{self.grid.name}: found no start pose with every beam >= "
+                         f"{self.robot.start_clearance} m; the map has no room to drive")
+
+    def _candidates(self, i, count):
+        rng = self.rngs[i]
+        cell = rng.integers(0, len(self._free_xy), size=count)
+        u = rng.random((count, 3))
+        xy = self._free_xy[cell] + (u[:, :2] - 0.5) * self.grid.resolution
+        return np.concatenate([xy, (2 * u[:, 2:] - 1) * np.pi], axis=1)
+
+    def _sample_goals(self, ids, start):
+        """A free point with start clearance around it, at least min_goal_distance away."""
+        goals = np.zeros((len(ids), 2))
+        for j, i in enumerate(ids):
+            for _ in range(1000):
+                xy = self._candidates(i, 16)[:, :2]
+                clear = ~body_hits(self.grid, xy, self.robot.start_clearance)
+                far = np.hypot(*(xy - start[j, :2]).T) >= self.min_goal_distance
+                ok = clear & far
+                if ok.any():
+                    goals[j] = xy[ok.argmax()]
+                    break
+            else:
+                raise ValueError(f"{self.grid.name}: found no goal {self.min_goal_distance} m from the start")
+        return goals
+
+    def _draw_noise(self, ids):
+        out = self._cursor[ids] >= _NOISE_BLOCK
+        for i in ids[out]:
+            self._noise[i] = self.rngs[i].standard_normal(self._noise.shape[1:])
+            self._cursor[i] = 0
+        noise = self._noise[ids, self._cursor[ids]]
+        self._cursor[ids] += 1
+        return noise
+
+    # ---- dynamics ------------------------------------------------------------------------------
+    def step(self, action: np.ndarray, ids: np.ndarray | None = None) -> None:
+        """Advance robots ``ids`` (default all) by one sample under ``action`` [len(ids), 2]."""
+        if ids is None:
+            ids = self._rows
+        v, w = command(np.asarray(action, dtype=np.float64).reshape(len(ids), 2), self.robot)
+        pose = move(self.pose[ids], v, w, self.robot.dt)
+        self.pose[ids] = pose
+        self.path_length[ids] += v * self.robot.dt
+        self.steps[ids] += 1
+        readings = self.lidar.add_noise(self.lidar.ranges(pose), self._draw_noise(ids))
+        self.readings[ids] = readings
+        collision = (readings.min(1) <= self.robot.collision_range) | ~self.grid.contains(pose[:, 0], pose[:, 1])
+        if self.robot.body_radius > 0:
+            collision |= body_hits(self.grid, pose[:, :2], self.robot.body_radius)
+        self.collision[ids] = collision
+        before = self.signals["goal_distance"][ids]
+        self._update_signals(ids, v, w, collision.astype(np.float64))
+        if self.task == "goal":
+            self.signals["progress"][ids] = before - self.signals["goal_distance"][ids]
+            reached = ~collision & (self.signals["goal_distance"][ids] <= self.goal_tolerance)
+            self.success[ids] = reached
+        else:
+            self.success[ids] = False
+        if self.max_episode_steps is not None and self.task == "avoid":
+            self.success[ids] = ~collision & (self.steps[ids] >= self.max_episode_steps)
+
+    def _update_signals(self, ids, v, w, collision):
+        s = self.signals
+        s["linear_speed"][ids] = v
+        s["angular_speed"][ids] = w
+        r = self.readings[ids]
+        s["obstacle_distance"][ids] = r.min(1)
+        s["front_distance"][ids] = r[:, self.front_beam]
+        s["collision"][ids] = collision
+        s["elapsed_time"][ids] = self.steps[ids] * self.robot.dt
+        s["path_length"][ids] = self.path_length[ids]
+        if self.task == "goal":
+            pose = self.pose[ids]
+            delta = self.goal[ids] - pose[:, :2]
+            s["goal_distance"][ids] = np.hypot(delta[:, 0], delta[:, 1])
+            bearing = np.arctan2(delta[:, 1], delta[:, 0]) - pose[:, 2]
+            s["goal_bearing"][ids] = np.arctan2(np.sin(bearing), np.cos(bearing))
+
+    # ---- episode status and views ----------------------------------------------------------------
+    def terminated(self) -> np.ndarray:
+        if self.task == "goal":
+            return self.collision | self.success
+        return self.collision.copy()
+
+    def truncated(self) -> np.ndarray:
+        if self.max_episode_steps is None:
+            return np.zeros(self.n, dtype=bool)
+        return ~self.terminated() & (self.steps >= self.max_episode_steps)
+
+    @property
+    def observation_size(self) -> int:
+        return self.lidar.config.beams + (2 if self.task == "goal" else 0)
+
+    def observation(self) -> np.ndarray:
+        """Lidar scaled to [-1, 1] (2 r / max_range - 1); for Goal also distance and bearing."""
+        r_max = self.lidar.config.max_range
+        scan = 2.0 * self.readings / r_max - 1.0
+        if self.task == "goal":
+            d = np.minimum(self.signals["goal_distance"], r_max)
+            scan = np.concatenate([scan, (2.0 * d / r_max - 1.0)[:, None], (self.signals["goal_bearing"] / np.pi)[:, None]], 1)
+        return scan.astype(np.float32)

@@ -1,0 +1,181 @@
+"""Occupancy grid: a boolean image of blocked cells with a resolution and an origin.
+
+Conventions (as ROS map_server): row 0 is the *top* of the map, ``origin`` is the map-frame
+position of the *lower-left* corner of the lower-left cell, ``resolution`` is metres per cell.
+Unknown cells are stored as occupied: a robot must not drive, and a beam must not pass, where
+the map does not say the space is free.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from sim.errors import MapError
+
+
+@dataclass(frozen=True, eq=False)
+class OccupancyGrid:
+    """An immutable occupancy grid.
+
+    Attributes:
+        occupied: bool array [rows, cols], True where a cell blocks motion and beams; row 0 on top.
+        resolution: metres per cell.
+        origin: (x, y) of the lower-left corner of the map in the map frame, metres.
+        name: where the map came from (a built-in name or a file path), for messages.
+    """
+
+    occupied: np.ndarray
+    resolution: float
+    origin: tuple[float, float] = (0.0, 0.0)
+    name: str = "grid"
+
+    def __post_init__(self):
+        occ = np.asarray(self.occupied)
+        if occ.ndim != 2 or occ.shape[0] < 1 or occ.shape[1] < 1:
+            raise MapError(f"{self.name}: an occupancy grid must be a non-empty 2-D array, got shape {occ.shape}")
+        if not np.isfinite(self.resolution) or self.resolution <= 0:
+            raise MapError(f"{self.name}: resolution must be a positive number of metres per cell, got {self.resolution!r}")
+        occ = np.ascontiguousarray(occ, dtype=bool)
+        occ.setflags(write=False)
+        object.__setattr__(self, "occupied", occ)
+        object.__setattr__(self, "resolution", float(self.resolution))
+        object.__setattr__(self, "origin", (float(self.origin[0]), float(self.origin[1])))
+
+    # ---- size -------------------------------------------------------------------------------
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.occupied.shape
+
+    @property
+    def width(self) -> float:
+        """Extent along x, metres."""
+        return self.occupied.shape[1] * self.resolution
+
+    @property
+    def height(self) -> float:
+        """Extent along y, metres."""
+        return self.occupied.shape[0] * self.resolution
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """(x_min, x_max, y_min, y_max) in the map frame."""
+        x0, y0 = self.origin
+        return x0, x0 + self.width, y0, y0 + self.height
+
+    @property
+    def occupied_fraction(self) -> float:
+        return float(self.occupied.mean())
+
+    # ---- frames -----------------------------------------------------------------------------
+    def world_to_cell(self, x, y):
+        """Map-frame metres -> integer (row, col) (row 0 on top). Points off the map give
+        indices outside [0, rows) x [0, cols); use :meth:`contains` to test."""
+        gx = (np.asarray(x, dtype=float) - self.origin[0]) / self.resolution
+        gy = (np.asarray(y, dtype=float) - self.origin[1]) / self.resolution
+        col = np.floor(gx).astype(np.int64)
+        row = self.occupied.shape[0] - 1 - np.floor(gy).astype(np.int64)
+        return row, col
+
+    def cell_to_world(self, row, col):
+        """Integer (row, col) -> map-frame metres of the cell centre."""
+        row = np.asarray(row)
+        col = np.asarray(col)
+        x = self.origin[0] + (col + 0.5) * self.resolution
+        y = self.origin[1] + (self.occupied.shape[0] - 1 - row + 0.5) * self.resolution
+        return x, y
+
+    def contains(self, x, y):
+        """True where a map-frame point lies on the map."""
+        x0, x1, y0, y1 = self.bounds
+        x = np.asarray(x)
+        y = np.asarray(y)
+        return (x >= x0) & (x < x1) & (y >= y0) & (y < y1)
+
+    def is_occupied(self, x, y):
+        """True where a map-frame point is in a blocked cell or off the map."""
+        row, col = self.world_to_cell(x, y)
+        inside = (row >= 0) & (row < self.shape[0]) & (col >= 0) & (col < self.shape[1])
+        rows = np.clip(row, 0, self.shape[0] - 1)
+        cols = np.clip(col, 0, self.shape[1] - 1)
+        return ~inside | self.occupied[rows, cols]
+
+    # ---- derived fields, cached in __dict__ by cached_property (the grid itself stays frozen) ---
+    @cached_property
+    def padded_up(self) -> np.ndarray:
+        """Occupancy with y pointing up (row 0 at the bottom) and a one-cell blocked border, so a
+        grid walk never leaves the array: the map edge acts as a wall."""
+        up = self.occupied[::-1]
+        padded = np.ones((up.shape[0] + 2, up.shape[1] + 2), dtype=bool)
+        padded[1:-1, 1:-1] = up
+        return padded
+
+    @cached_property
+    def clearance_up(self) -> np.ndarray:
+        """For each cell of :attr:`padded_up`, the largest r (in cells, capped) such that the
+        (2r+1) x (2r+1) box of cells around it is free; -1 for blocked cells.
+
+        Any point of a cell with clearance r is at least r cells away from every blocked cell,
+        which lets the lidar jump r cells at once without skipping a wall.
+        """
+        return box_clearance(self.padded_up)
+
+    @cached_property
+    def free_cells(self) -> np.ndarray:
+        """(row, col) indices [n, 2] of free cells, row 0 on top."""
+        return np.argwhere(~self.occupied)
+
+
+def box_clearance(blocked: np.ndarray, cap: int = 1000) -> np.ndarray:
+    """Largest r with an all-free (2r+1) x (2r+1) box of cells around each cell (0 if only the
+    cell itself is free, -1 if it is blocked); boxes may not stick out of the array.
+
+    Box radius r is free exactly where all 8 neighbours have a free box of radius r - 1, so r
+    rounds of a separable 3 x 3 erosion give every radius up to r.
+    """
+    free = ~blocked
+    out = np.where(blocked, -1, 0).astype(np.int32)
+    for r in range(1, cap + 1):
+        eroded = free.copy()
+        eroded[1:, :] &= free[:-1, :]
+        eroded[:-1, :] &= free[1:, :]
+        eroded[0, :] = eroded[-1, :] = False
+        rows_ok = eroded
+        free = rows_ok.copy()
+        free[:, 1:] &= rows_ok[:, :-1]
+        free[:, :-1] &= rows_ok[:, 1:]
+        free[:, 0] = free[:, -1] = False
+        if not free.any():
+            break
+        out[free] = r
+    return out
+
+
+def largest_component(free: np.ndarray) -> np.ndarray:
+    """Boolean mask of the largest 4-connected component of ``free`` (breadth-first search;
+    meant for generated maps of a few thousand cells)."""
+    rows, cols = free.shape
+    label = np.full(free.shape, -1, dtype=np.int64)
+    best, best_size, n = -1, 0, 0
+    flat_free = free.ravel()
+    flat_label = label.ravel()
+    for start in np.flatnonzero(flat_free):
+        if flat_label[start] >= 0:
+            continue
+        flat_label[start] = n
+        queue = deque([start])
+        size = 0
+        while queue:
+            cell = queue.popleft()
+            size += 1
+            r, c = divmod(cell, cols)
+            for nb, ok in ((cell - cols, r > 0), (cell + cols, r < rows - 1), (cell - 1, c > 0), (cell + 1, c < cols - 1)):
+                if ok and flat_free[nb] and flat_label[nb] < 0:
+                    flat_label[nb] = n
+                    queue.append(nb)
+        if size > best_size:
+            best, best_size = n, size
+        n += 1
+    return label == best if best >= 0 else np.zeros_like(free)

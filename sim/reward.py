@@ -1,0 +1,85 @@
+"""The reward as a rulebook: the only place that knows the compiler's interface.
+
+``RewardFunction`` loads and compiles a rulebook with :mod:`fuzzyc`, binds each kernel input to
+the env signal it declares (``input.signal``), and evaluates the reward for a batch of robots in
+one kernel call. The kernel protocol used here is exactly:
+
+    kernel.inputs   # objects with .name, .signal, .range
+    kernel.outputs  # objects with .name, .range
+    kernel(X)       # X float64 [B, len(inputs)] -> [B] (one output) or [B, len(outputs)]
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+
+class RewardBindingError(ValueError):
+    """A rulebook asks for a signal the environment does not provide, or names no usable output."""
+
+
+def default_rulebook() -> Path:
+    """The shipped paper rulebook (SPEC section 1)."""
+    import rulebooks
+
+    return rulebooks.path("paper.fz")
+
+
+def compile_rulebook(path):
+    """Load and compile a rulebook file; fuzzyc.RulebookError (a readable report) passes through."""
+    import fuzzyc
+
+    return fuzzyc.compile(fuzzyc.load(path))
+
+
+class RewardFunction:
+    """Reward for a batch of robots from named signals.
+
+    Args:
+        rulebook: path of a rulebook file, or an already compiled kernel (shared between envs).
+        available: the signal names the environment computes.
+        reward_output: which kernel output is the reward; default the only one, or ``reward``.
+    """
+
+    def __init__(self, rulebook, available: Sequence[str], reward_output: str | None = None):
+        if rulebook is None:
+            rulebook = default_rulebook()
+        self.source = str(rulebook) if isinstance(rulebook, (str, Path)) else type(rulebook).__name__
+        kernel = compile_rulebook(rulebook) if isinstance(rulebook, (str, Path)) else rulebook
+        self.kernel = kernel
+        available = tuple(available)
+        wanted = [(inp.name, getattr(inp, "signal", None) or inp.name) for inp in kernel.inputs]
+        unknown = [(name, sig) for name, sig in wanted if sig not in available]
+        if unknown:
+            asked = ", ".join(f"`{name}` reads `{sig}`" for name, sig in unknown)
+            raise RewardBindingError(
+                f"rulebook {self.source}: unknown signal(s): {asked}. "
+                f"Available signals: {', '.join(available)}. Bind each input to one of them "
+                "(or rename the input to one of them).")
+        self.signals = tuple(sig for _, sig in wanted)
+        names = [out.name for out in kernel.outputs]
+        if reward_output is None:
+            if len(names) == 1:
+                reward_output = names[0]
+            elif "reward" in names:
+                reward_output = "reward"
+            else:
+                raise RewardBindingError(
+                    f"rulebook {self.source} has outputs {names}; say which is the reward with "
+                    "reward_output=NAME (or name one of them `reward`).")
+        if reward_output not in names:
+            raise RewardBindingError(f"rulebook {self.source}: no output `{reward_output}`; outputs are {names}.")
+        self.output = reward_output
+        self._column = names.index(reward_output) if len(names) > 1 else None
+        self.range = tuple(kernel.outputs[names.index(reward_output)].range)
+
+    def __call__(self, signals: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Reward [B] float64 from a dict of signal arrays [B]."""
+        if self.signals:
+            x = np.stack([np.asarray(signals[s], dtype=np.float64) for s in self.signals], axis=1)
+        else:  # a constant rulebook still needs the batch size
+            x = np.zeros((len(next(iter(signals.values()))), 0))
+        y = np.asarray(self.kernel(x), dtype=np.float64)
+        return y if self._column is None else y[:, self._column]
