@@ -47,15 +47,19 @@ def writers():
     return table
 
 
-def format_of(path: str | Path, given: str | None = None) -> str:
-    if given:
-        return given
-    suffix = Path(path).suffix.lower()
+def extensions() -> dict[str, str]:
     try:
         from fuzzyc.interop import EXTENSIONS as FOREIGN
     except ImportError:
         FOREIGN = {}
-    return {**EXTENSIONS, **FOREIGN}.get(suffix, "fz")
+    return {**EXTENSIONS, **FOREIGN}
+
+
+def format_of(path: str | Path, given: str | None = None) -> str | None:
+    """The format named, or the one the file's extension says; None when it says none."""
+    if given:
+        return given
+    return extensions().get(Path(path).suffix.lower())
 
 
 def read_text(path: str | Path) -> tuple[str | None, list[Diagnostic]]:
@@ -97,12 +101,21 @@ def decode(data: bytes, name: str | None) -> tuple[str | None, list[Diagnostic]]
 def parse(text: str, format: str = "fz", path: str | None = None):
     """Text -> (rulebook or None, every diagnostic): reading problems, then the checker's."""
     table = readers()
+    if format is None:
+        known = ", ".join(sorted(extensions()))
+        return None, [error("bad-file", f"cannot tell the rulebook format of '{Path(path or '').name}' from its extension",
+                            Span(path=path, line=1, column=1), f"name it {known}, or pass --from FORMAT")]
     if format not in table:
         span = Span(path=path, line=1, column=1)
         return None, [error("bad-file", f"unknown rulebook format '{format}'", span, "expected one of: " + ", ".join(table))]
-    rulebook, diagnostics, dropped = table[format](text, path)
-    if rulebook is not None:
-        diagnostics = diagnostics + check(rulebook, frozenset(dropped))
+    try:
+        rulebook, diagnostics, dropped = table[format](text, path)
+        if rulebook is not None:
+            diagnostics = diagnostics + check(rulebook, frozenset(dropped))
+    except RecursionError:
+        # Only pathological text gets here (thousands of nested '-' or 'not'): say so plainly.
+        return None, [error("syntax", "the text nests too deeply to read", Span(path=path, line=1, column=1),
+                            "split the expression or rule into simpler parts")]
     return rulebook, sorted(diagnostics, key=Diagnostic.sort_key)
 
 

@@ -7,7 +7,7 @@ parameters, an operator that does not exist), so the rest of the file is still c
 
 from __future__ import annotations
 
-import ast
+import re
 
 from lark import Token, Transformer, v_args
 
@@ -60,6 +60,32 @@ class Located:
         return self.span(meta.line, meta.column, meta.end_line, meta.end_column)
 
 
+ESCAPES = {'"': '"', "\\": "\\", "n": "\n", "t": "\t", "/": "/"}
+
+
+def decode_string(token: str) -> tuple[str, str | None]:
+    """The text of a ``"quoted"`` token, and a problem if an escape is unknown (JSON's escapes)."""
+    out, problem = [], None
+    body = token[1:-1]
+    i = 0
+    while i < len(body):
+        char = body[i]
+        if char == "\\" and i + 1 < len(body):
+            code = body[i + 1]
+            if code in ESCAPES:
+                out.append(ESCAPES[code])
+                i += 2
+                continue
+            if code == "u" and re.fullmatch(r"[0-9a-fA-F]{4}", body[i + 2 : i + 6]):
+                out.append(chr(int(body[i + 2 : i + 6], 16)))
+                i += 6
+                continue
+            problem = problem or f"unknown escape '\\{code}' in a string"
+        out.append(char)
+        i += 1
+    return "".join(out), problem
+
+
 @v_args(meta=True)
 class ToModel(Transformer):
     def __init__(self, where: Located):
@@ -94,8 +120,14 @@ class ToModel(Transformer):
     def rulebook_name(self, meta, children):
         return ("name", str(children[0]), self._span(meta))
 
+    def _string(self, token: Token) -> str:
+        value, problem = decode_string(str(token))
+        if problem:
+            self._problem("syntax", problem, self._tok(token), 'escapes are \\" \\\\ \\n \\t and \\uXXXX')
+        return value
+
     def description(self, meta, children):
-        return ("description", ast.literal_eval(str(children[0])), self._span(meta))
+        return ("description", self._string(children[0]), self._span(meta))
 
     def _setting(self, kind, meta, children):
         key, allowed = SETTINGS[kind]
@@ -103,7 +135,7 @@ class ToModel(Transformer):
         if str(value) not in allowed:
             self._problem(
                 "unknown-setting",
-                f"'{value}' is not a {key} method",
+                f"'{value}' is not a method for '{key}'",
                 self._tok(value),
                 did_you_mean(str(value), allowed) or "expected one of: " + ", ".join(allowed),
                 len(value),
@@ -131,7 +163,7 @@ class ToModel(Transformer):
 
     # ---- variables -------------------------------------------------------------------
     def unit(self, meta, children):
-        return ("unit", ast.literal_eval(str(children[0])), self._span(meta))
+        return ("unit", self._string(children[0]), self._span(meta))
 
     def signal(self, meta, children):
         return ("signal", str(children[0]), self._span(meta))
@@ -386,7 +418,6 @@ def _build(statements, where: Located, problems: list[Diagnostic]) -> tuple[Rule
 
 def default_name(path: str | None) -> str:
     """A rulebook without a name is named after its file."""
-    import re
     from pathlib import Path
 
     stem = re.sub(r"\W", "_", Path(path).stem) if path else ""

@@ -127,7 +127,7 @@ class YamlReader:
         if len(items) != 2:
             self.problem("bad-structure", f"the range of {what} is [low, high]: two numbers", node)
             return None
-        lo, hi = (self.number(item, f"the range of {what}") for item in items)
+        lo, hi = (self.number(item, f"each end of the range of {what}") for item in items)
         return None if lo is None or hi is None else (lo, hi)
 
     # ---- membership functions ---------------------------------------------------------
@@ -192,9 +192,11 @@ class YamlReader:
             fields = dict((k, v) for k, _, v in self.mapping(value, f"input '{name}'", INPUT_KEYS))
             if "range" not in fields:
                 self.problem("bad-structure", f"input '{name}' needs a range", name_node, "add 'range: [low, high]'", len(name))
+                self.dropped.add((name, None))
                 continue
             var_range = self.range(fields["range"], f"'{name}'")
             if var_range is None:
+                self.dropped.add((name, None))
                 continue
             out.append(Input(
                 name=name, range=var_range,
@@ -217,13 +219,16 @@ class YamlReader:
                     if key in fields:
                         self.problem("misplaced-option", f"an expression output has no '{key}'", fields[key], "remove it")
                 expression = self.snippet(fields["expression"], "expr_text", "an expression")
-                if expression is not None:
+                if expression is None:
+                    self.dropped.add((name, None))
+                else:
                     out.append(ExpressionOutput(name=name, expression=expression, range=var_range, unit=unit, span=self.span(name_node)))
                 continue
             if var_range is None:
                 if "range" not in fields:
                     self.problem("bad-structure", f"output '{name}' needs a range (or an expression)", name_node,
                                  "add 'range: [low, high]'", len(name))
+                self.dropped.add((name, None))
                 continue
             out.append(FuzzyOutput(
                 name=name, range=var_range, unit=unit,

@@ -35,6 +35,21 @@ cyclic-expression    error     expression outputs that depend on each other
 wrong-system         error     Sugeno terms in a Mamdani system or the other way round, wrong defuzzifier
 no-outputs           error     the rulebook defines no output
 ==================== ========= ===========================================================
+
+Found while reading, before the checker runs:
+
+==================== ========= ===========================================================
+syntax               error     the text does not follow the grammar (or is not YAML)
+bad-file             error     missing, a directory, binary, not UTF-8, too large, unknown format
+empty-file           error     nothing in the file
+unknown-shape        error     a membership shape we do not know (did you mean ...?)
+bad-parameters       error     the wrong number or kind of membership parameters
+unknown-setting      error     an operator, system or out-of-range policy that does not exist
+unknown-key          error     a YAML key that is not part of the format
+bad-structure        error     a YAML value of the wrong kind (a list where a number belongs)
+duplicate-option     error     an option given twice on one declaration
+misplaced-option     error     an option that does not belong to this kind of variable
+==================== ========= ===========================================================
 """
 
 from __future__ import annotations
@@ -43,14 +58,17 @@ from fuzzyc.checker import coverage, expressions, memberships, names, rules, tab
 from fuzzyc.diagnostics import Diagnostic
 from fuzzyc.model import Rulebook
 
-CHECKS = (names.check, memberships.check, coverage.check, rules.check, tables.check, expressions.check)
+CHECKS = (names.check, memberships.check, rules.check, tables.check, expressions.check)
 
 
 def check(rulebook: Rulebook, dropped: frozenset = frozenset()) -> list[Diagnostic]:
     """All diagnostics, sorted by position. ``dropped`` are (variable, term) pairs the reader
-    could not build and already reported; uses of them are not reported again."""
-    found = [d for run in CHECKS for d in run(rulebook)]
+    could not build and already reported (term None: the whole variable); uses of them are not
+    reported again."""
+    found = [d for run in CHECKS for d in run(rulebook)] + list(coverage.check(rulebook, dropped))
     if dropped:
-        already = {rules.unknown_term_message(variable, term) for variable, term in dropped}
-        found = [d for d in found if not (d.code == "unknown-term" and d.message in already)]
+        already = {rules.unknown_term_message(variable, term) for variable, term in dropped if term is not None}
+        already |= {rules.unknown_variable_message(role, variable) for variable, term in dropped if term is None
+                    for role in ("input", "output")}
+        found = [d for d in found if not (d.code in ("unknown-term", "unknown-variable", "table-header") and d.message in already)]
     return sorted(found, key=Diagnostic.sort_key)

@@ -18,7 +18,7 @@ ORDERED = {
 }
 
 
-def _order_problem(shape) -> str | None:
+def order_problem(shape) -> str | None:
     kind = shape.type
     if kind in ORDERED:
         values = shape.params()
@@ -38,7 +38,7 @@ def _order_problem(shape) -> str | None:
     return None
 
 
-def _degenerate_problem(shape) -> str | None:
+def degenerate_problem(shape) -> str | None:
     kind = shape.type
     if kind == "triangle" and shape.a == shape.c:
         return f"triangle({number(shape.a)}, {number(shape.b)}, {number(shape.c)}) has zero width"
@@ -133,11 +133,11 @@ def check(rulebook: Rulebook):
                 yield error("bad-parameters",
                             f"linear() takes one coefficient per input ({len(rulebook.inputs)}) and a constant, got {len(shape.coefficients) + 1} numbers",
                             shape.span, None, len(shape.type))
-            problem = _order_problem(shape)
+            problem = order_problem(shape)
             if problem:
                 yield error("param-order", problem, shape.span, "sort the parameters", len(shape.type))
                 continue
-            problem = _degenerate_problem(shape)
+            problem = degenerate_problem(shape)
             if problem:
                 yield error("degenerate-mf", problem, shape.span, None, len(shape.type))
                 continue

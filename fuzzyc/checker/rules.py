@@ -15,6 +15,10 @@ def unknown_term_message(variable: str, term: str) -> str:
     return f"'{variable}' has no term '{term}'"
 
 
+def unknown_variable_message(role: str, variable: str) -> str:
+    return f"there is no {role} named '{variable}'"
+
+
 def term_span(span, term: str):
     """The span of the term at the end of ``variable is term`` (where the caret belongs)."""
     if span is None or span.end_line != span.line or span.end_column is None:
@@ -28,7 +32,7 @@ def resolve(rulebook: Rulebook, variable: str, term: str, span, role: str):
     var = rulebook.variable(variable)
     if var is None:
         candidates = [v.name for v in (rulebook.inputs if role == "input" else rulebook.outputs)]
-        yield error("unknown-variable", f"there is no {role} named '{variable}'", span,
+        yield error("unknown-variable", unknown_variable_message(role, variable), span,
                     did_you_mean(variable, candidates), len(variable))
         return
     if role == "input" and rulebook.input(variable) is None:
