@@ -77,7 +77,10 @@ class NavEnv(gym.Env):
 
     Terminated on a collision (any reading <= 0.25 m, or the robot off the map, or with
     ``body_radius`` > 0 a blocked cell within it) and, for Goal, on reaching the goal. Truncated
-    after ``max_episode_steps`` (1000 = 100 s at registration).
+    after ``episode_steps`` (1000 = 100 s). The env truncates itself, because it must know the
+    limit to report Avoid's success; the registered TimeLimit (``max_episode_steps=1000``) is the
+    same. To shorten episodes pass ``episode_steps=N`` (``gymnasium.make`` keeps
+    ``max_episode_steps`` for its TimeLimit wrapper and does not pass it on).
 
     ## Information
 
@@ -94,7 +97,8 @@ class NavEnv(gym.Env):
     * ``map``: ``simple``, ``complex``, ``office``, ``random:SEED``, or a map_server YAML / image path.
     * ``rulebook``: a rulebook path, or a compiled kernel; ``reward_output``: which output is the reward.
     * ``lidar_beams`` (7), ``lidar_fov`` (3 pi / 4), ``lidar_range`` (12 m), ``lidar_noise`` (0.1 m).
-    * ``body_radius`` (0: off), ``goal_tolerance`` (0.5 m), ``render_mode`` (``"rgb_array"``).
+    * ``body_radius`` (0: off), ``goal_tolerance`` (0.5 m), ``episode_steps`` (1000),
+      ``render_mode`` (``"rgb_array"``).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -102,13 +106,12 @@ class NavEnv(gym.Env):
 
     def __init__(self, map="simple", rulebook=None, reward_output=None, lidar_beams=7,
                  lidar_fov=3 * np.pi / 4, lidar_range=12.0, lidar_noise=0.1, body_radius=0.0,
-                 goal_tolerance=0.5, max_episode_steps=None, render_mode=None):
+                 goal_tolerance=0.5, episode_steps=1000, render_mode=None):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
         self.core = build_core(1, self.task, map, lidar_beams, lidar_fov, lidar_range, lidar_noise,
-                               body_radius, max_episode_steps, goal_tolerance)
-        self._max_episode_steps = max_episode_steps
+                               body_radius, episode_steps, goal_tolerance)
         self.reward_function = RewardFunction(rulebook, tuple(SIGNALS), reward_output)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_space = spaces.Box(-1.0, 1.0, (self.core.observation_size,), np.float32)
@@ -118,10 +121,6 @@ class NavEnv(gym.Env):
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        limit = self._max_episode_steps
-        if limit is None and self.spec is not None:
-            limit = self.spec.max_episode_steps  # the TimeLimit's, so Avoid can report success
-        self.core.max_episode_steps = limit
         self.core.reset(self._ids, [self.np_random])
         self._trail = [self.core.pose[0, :2].copy()]
         return self.core.observation()[0], self._info()

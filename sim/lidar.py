@@ -14,6 +14,8 @@ import numpy as np
 
 from sim.grid import OccupancyGrid
 
+_QUARTER = np.array([0.0, np.pi / 2])
+
 
 @dataclass(frozen=True)
 class LidarConfig:
@@ -44,27 +46,25 @@ def cast_rays(grid: OccupancyGrid, x, y, angle, max_range: float, chunk: int | N
     """Exact distance (metres) from map-frame points along world angles to the first blocked
     cell, or ``max_range`` if there is none that close. The map edge counts as a wall.
 
-    x, y, angle: float arrays of one shape (any); the result has that shape.
+    x, y, angle: float arrays broadcastable to one shape; the result has that shape.
     """
-    x = np.asarray(x, dtype=np.float64)
-    shape = np.broadcast_shapes(x.shape, np.shape(y), np.shape(angle))
+    x, y, angle = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64),
+                                      np.asarray(angle, dtype=np.float64))
     res = grid.resolution
     # Grid units, y up, shifted by the one-cell padded border.
-    ox = np.broadcast_to((x - grid.origin[0]) / res + 1.0, shape).ravel()
-    oy = np.broadcast_to((np.asarray(y, dtype=np.float64) - grid.origin[1]) / res + 1.0, shape).ravel()
-    ang = np.broadcast_to(np.asarray(angle, dtype=np.float64), shape).ravel()
-    t_max = max_range / res
-    return _walk(grid.padded_up, grid.clearance_up, ox, oy, ang, t_max, chunk).reshape(shape) * res
+    pos = np.stack([(x.ravel() - grid.origin[0]) / res + 1.0, (y.ravel() - grid.origin[1]) / res + 1.0], 1)
+    return _walk(grid.padded_up, grid.clearance_up, pos, angle.ravel(), max_range / res, chunk).reshape(x.shape) * res
 
 
-def _walk(blocked, clearance, ox, oy, ang, t_max, chunk):
-    """Ranges in cells. In the [rays, 2] state arrays, column 0 is x and column 1 is y."""
+def _walk(blocked, clearance, pos, ang, t_max, chunk):
+    """Ranges in cells from positions [rays, 2] (grid units). In the [rays, 2] state arrays,
+    column 0 is x and column 1 is y."""
     rows, cols = blocked.shape
     flat_blocked = blocked.ravel()
-    n = ox.size
+    n = len(pos)
     # Positions off the padded grid are beyond the wall around the map: clamp onto that wall.
-    pos = np.stack([np.minimum(np.maximum(ox, 0.0), cols - 1e-9), np.minimum(np.maximum(oy, 0.0), rows - 1e-9)], 1)
-    d = np.stack([np.cos(ang), np.sin(ang)], 1)
+    pos = np.minimum(np.maximum(pos, 0.0), (cols - 1e-9, rows - 1e-9))
+    d = np.cos(ang[:, None] - _QUARTER)  # (cos, sin)
     d[np.abs(d) < 1e-12] = 1e-12  # axis-aligned beams: keeps the crossing arithmetic finite
     step = np.where(d > 0, 1, -1)
     t_delta = 1.0 / np.abs(d)  # time between crossings of successive boundaries, per axis
@@ -72,12 +72,13 @@ def _walk(blocked, clearance, ox, oy, ang, t_max, chunk):
     cell = floor.astype(np.intp)
     t_next = np.where(d > 0, floor + 1 - pos, pos - floor) * t_delta  # next crossing, per axis
     start_blocked = flat_blocked[cell[:, 1] * cols + cell[:, 0]]
-    full = int(np.ceil(1.4143 * t_max)) + 2  # crossings within range: |dx| + |dy| <= sqrt 2
+    # Crossings of one axis within range: at most t_max |d| + 1 <= t_max + 1.
+    full = int(np.ceil(t_max)) + 1
     if chunk is None:
         chunk = full if n <= 64 else 16
     if chunk >= full:
         # Few rays: one pass over the whole range; numpy call overhead dominates here.
-        t_hit, _, _, _, _ = _walk_chunk(flat_blocked, cols, pos, d, step, t_delta, cell, t_next, full)
+        t_hit = _walk_chunk(flat_blocked, cols, pos, d, step, t_delta, cell, t_next, full)[0]
         return np.where(start_blocked, 0.0, np.minimum(t_hit, t_max))
     out = np.full(n, t_max)
     out[start_blocked] = 0.0
@@ -153,8 +154,12 @@ class Lidar:
     def ranges(self, pose: np.ndarray) -> np.ndarray:
         """Noise-free ranges [N, beams], metres, for poses [N, 3] (x, y, theta)."""
         pose = np.asarray(pose, dtype=np.float64)
-        world = pose[:, 2:3] + self.angles[None, :]
-        return cast_rays(self.grid, pose[:, 0:1], pose[:, 1:2], world, self.config.max_range)
+        grid = self.grid
+        beams = len(self.angles)
+        pos = np.repeat((pose[:, :2] - grid.origin) / grid.resolution + 1.0, beams, axis=0)
+        ang = (pose[:, 2:3] + self.angles).ravel()
+        r = _walk(grid.padded_up, grid.clearance_up, pos, ang, self.config.max_range / grid.resolution, None)
+        return r.reshape(len(pose), beams) * grid.resolution
 
     def add_noise(self, ranges: np.ndarray, noise: np.ndarray) -> np.ndarray:
         """Readings as the example's sensor gives them: Gaussian noise on returns, no return ->

@@ -162,7 +162,10 @@ def load_map_yaml(path) -> OccupancyGrid:
     image = Path(meta["image"])
     if not image.is_absolute():
         image = path.parent / image
-    pixels, alpha = read_image(image)
+    try:
+        pixels, alpha = read_image(image)
+    except MapError as e:  # name the YAML too: that is the file the user passed
+        raise MapError(f"{path}: its image {e}") from None
     blocked = occupancy_from_pixels(pixels, alpha, bool(negate), occ_t, free_t, mode)
     return OccupancyGrid(blocked, resolution, (origin[0], origin[1]), str(path))
 

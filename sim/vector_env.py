@@ -20,6 +20,8 @@ class NavVectorEnv(VectorEnv):
     sub-env is reset by the following ``step`` call, which ignores its action and returns reward
     0). ``infos`` are dicts of arrays [N] (``pose`` [N, 3], ``signals`` a dict of arrays) with
     the ``_key`` masks ``SyncVectorEnv`` would give. The reward is one kernel call per step.
+    Episode length: ``episode_steps``, else ``max_episode_steps`` (which ``make_vec`` fills from
+    the registration, 1000).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -27,13 +29,13 @@ class NavVectorEnv(VectorEnv):
 
     def __init__(self, num_envs: int = 1, map="simple", rulebook=None, reward_output=None, lidar_beams=7,
                  lidar_fov=3 * np.pi / 4, lidar_range=12.0, lidar_noise=0.1, body_radius=0.0,
-                 goal_tolerance=0.5, max_episode_steps=1000, render_mode=None):
+                 goal_tolerance=0.5, episode_steps=None, max_episode_steps=1000, render_mode=None):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
         self.core = build_core(self.num_envs, self.task, map, lidar_beams, lidar_fov, lidar_range, lidar_noise,
-                               body_radius, max_episode_steps, goal_tolerance)
+                               body_radius, episode_steps or max_episode_steps, goal_tolerance)
         self.reward_function = RewardFunction(rulebook, tuple(SIGNALS), reward_output)
         self.single_action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.single_observation_space = spaces.Box(-1.0, 1.0, (self.core.observation_size,), np.float32)
@@ -46,7 +48,7 @@ class NavVectorEnv(VectorEnv):
         self._renderer = None
 
     def reset(self, *, seed=None, options=None):
-        super().reset(seed=seed)
+        super().reset(seed=seed if seed is None or isinstance(seed, int) else None)
         if seed is None:
             seeds = [None] * self.num_envs
         elif isinstance(seed, int):
