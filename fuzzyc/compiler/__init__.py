@@ -1,0 +1,50 @@
+"""The rulebook compiler: a checked Rulebook in, a vectorised Kernel out.
+
+    kernel = fuzzyc.compile(rulebook)                 # numpy, defuzz="matlab", float64
+    kernel(X)                                         # X [B, n_inputs] -> [B] or [B, n_outputs]
+    kernel(linear_speed=v, angular_speed=w, obstacle_distance=d)
+
+Stages: ``plan`` (index tables, built once) -> ``codegen`` (deterministic source) -> ``exec``
+(a unique filename registered in linecache, so tracebacks show the generated lines) -> Kernel.
+``backend="torch"`` builds a differentiable kernel instead (``fuzzyc.compiler.torch_backend``).
+"""
+
+from __future__ import annotations
+
+import builtins
+import hashlib
+import itertools
+import linecache
+
+from fuzzyc.compiler.kernel import InputError, Kernel
+from fuzzyc.compiler.plan import PlanError, build_plan
+
+__all__ = ["compile", "InputError", "Kernel", "PlanError"]
+
+DEFUZZ_MODES = ("matlab", "exact")
+_counter = itertools.count()
+
+
+def compile(rulebook, backend: str = "numpy", defuzz: str = "matlab", dtype=None):
+    """Compile ``rulebook`` into a Kernel (see the module docstring)."""
+    if defuzz not in DEFUZZ_MODES:
+        raise ValueError(f"defuzz must be one of {DEFUZZ_MODES}, got {defuzz!r}")
+    plan = build_plan(rulebook)
+    if backend == "torch":
+        from fuzzyc.compiler.torch_backend import TorchKernel
+
+        return TorchKernel(plan, defuzz=defuzz, dtype=dtype)
+    if backend != "numpy":
+        raise ValueError(f"backend must be 'numpy' or 'torch', got {backend!r}")
+    if dtype not in (None, "float64") and getattr(dtype, "__name__", str(dtype)) not in ("float64",):
+        raise ValueError("the numpy backend computes in float64 (MATLAB's precision)")
+    from fuzzyc.compiler.codegen import generate
+    from fuzzyc.compiler.namespace import namespace
+
+    generated = generate(plan, defuzz)
+    ns = namespace(plan, generated.constants)
+    digest = hashlib.sha1(generated.source.encode()).hexdigest()[:10]
+    filename = f"<fuzzyc-kernel-{digest}-{next(_counter)}>"
+    linecache.cache[filename] = (len(generated.source), None, generated.source.splitlines(True), filename)
+    exec(builtins.compile(generated.source, filename, "exec"), ns)
+    return Kernel(plan, generated, ns, defuzz=defuzz)

@@ -1,0 +1,622 @@
+"""Deterministic Python source for one rulebook: straight-line numpy over a chunk of rows.
+
+Two functions are generated:
+
+``evaluate(X, OUT)``
+    ``X`` is ``[n_inputs, B]`` (inputs after their out-of-range policy), ``OUT`` is
+    ``[n_outputs, B]``. Rows of work buffers hold one membership degree, atom or antecedent node
+    each; every (level, op) of the antecedent DAG is one stacked ufunc call, every term's rules
+    one ``reduceat``, every run of the output grid one broadcast op per covering unit.
+``evaluate_one(x0, x1, ...)``
+    The same system on Python floats for a single row (no numpy call overhead), when every
+    shape and defuzzifier has a scalar form; ``None`` otherwise.
+
+Constants are referenced by generated names (``C0``, ``C1``, ...) and collected in order, so the
+text depends only on the rulebook; ``constants`` holds their values. No rulebook name reaches
+the code except inside comments, and those are escaped (``_comment``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fuzzyc import expression as ex
+from fuzzyc.compiler import defuzzify as dz
+from fuzzyc.compiler import exact
+from fuzzyc.compiler.plan import ExpressionOutputPlan, FuzzyOutputPlan, Plan
+
+SCALAR_SHAPES = frozenset({"triangle", "trapezoid", "gaussian"})
+
+
+def _comment(text: str) -> str:
+    """A rulebook name made safe for a ``#`` comment: printable ASCII, no line breaks."""
+    return "".join(c if 32 <= ord(c) < 127 else "?" for c in str(text))[:80]
+
+
+def _num(v: float) -> str:
+    v = float(v)
+    if np.isnan(v):
+        return "NAN"
+    if np.isinf(v):
+        return "INF" if v > 0 else "(-INF)"
+    return repr(v)
+
+
+@dataclass
+class Generated:
+    source: str
+    constants: dict = field(default_factory=dict)
+    has_scalar: bool = False
+    needs_errstate: bool = False
+
+
+class _Writer:
+    def __init__(self):
+        self.lines: list[str] = []
+        self.constants: dict[str, object] = {}
+        self._ids: dict = {}
+
+    def const(self, value, prefix="C") -> str:
+        arr = value if not isinstance(value, np.ndarray) else np.ascontiguousarray(value)
+        key = (prefix, repr(arr.dtype) if isinstance(arr, np.ndarray) else type(arr).__name__,
+               arr.shape if isinstance(arr, np.ndarray) else (), arr.tobytes() if isinstance(arr, np.ndarray) else repr(arr))
+        if key not in self._ids:
+            name = f"{prefix}{len(self.constants)}"
+            self._ids[key] = name
+            self.constants[name] = arr
+        return self._ids[key]
+
+    def emit(self, line: str, indent: int = 1):
+        self.lines.append("    " * indent + line)
+
+
+def _rows_ref(buf: str, idx, w: _Writer) -> str:
+    """``buf[a:b]`` (or ``buf[a:b:s]``) when the indices are a progression, else a gather."""
+    idx = [int(i) for i in idx]
+    if len(idx) == 1:
+        return f"{buf}[{idx[0]}:{idx[0] + 1}]"
+    step = idx[1] - idx[0]
+    if step > 0 and all(idx[k + 1] - idx[k] == step for k in range(len(idx) - 1)):
+        stop = idx[-1] + 1
+        return f"{buf}[{idx[0]}:{stop}]" if step == 1 else f"{buf}[{idx[0]}:{stop}:{step}]"
+    return f"{buf}[{w.const(np.array(idx, dtype=np.intp), 'I')}]"
+
+
+def _stacked_triangles(plan: Plan):
+    """Rows evaluated together as ``max(min((x-a)/(b-a), (c-x)/(c-b)), 0)``.
+
+    A shoulder (``a == b`` or ``b == c``) joins when the input never goes past it (its policy
+    keeps values in range and the shoulder sits at or beyond the range end): its flat side is
+    then replaced by a slope that stays >= 1 there, which gives the toolbox's value exactly.
+    """
+    rows, params = [], []
+    for r, row in enumerate(plan.rows):
+        s = row.shape
+        if s.type != "triangle":
+            continue
+        inp = plan.inputs[row.input]
+        a, b, c = float(s.a), float(s.b), float(s.c)
+        bounded = inp.policy != "matlab"
+        if not (a <= b <= c):
+            continue
+        if a == b:
+            if not (bounded and a <= inp.lo) or b == c:
+                continue
+            a = a - 1.0
+        if b == c:
+            if not (bounded and c >= inp.hi):
+                continue
+            c = c + 1.0
+        rows.append(r)
+        params.append((row.input, a, b - a, c, c - b))
+    return rows, params
+
+
+def _expr(e, name_of) -> str:
+    if isinstance(e, ex.Number):
+        return _num(e.value)
+    if isinstance(e, ex.Name):
+        return name_of(e.name)
+    if isinstance(e, ex.Negate):
+        return f"(-{_expr(e.operand, name_of)})"
+    if isinstance(e, ex.Binary):
+        a, b = _expr(e.left, name_of), _expr(e.right, name_of)
+        op = {"+": "+", "-": "-", "*": "*", "/": "/", "^": "**"}[e.op]
+        return f"({a} {op} {b})"
+    if isinstance(e, ex.Call):
+        args = [_expr(a, name_of) for a in e.args]
+        f = e.function
+        if f in ("abs", "sqrt", "exp", "log", "tanh"):
+            return f"np.{'abs' if f == 'abs' else f}({args[0]})"
+        if f in ("min", "max"):
+            fn = "np.minimum" if f == "min" else "np.maximum"
+            out = args[0]
+            for a in args[1:]:
+                out = f"{fn}({out}, {a})"
+            return out
+        if f == "clip":
+            return f"np.minimum(np.maximum({args[0]}, {args[1]}), {args[2]})"
+        raise ValueError(f"unknown function {f!r}")
+    raise TypeError(type(e))
+
+
+class _Builder:
+    def __init__(self, plan: Plan, defuzz: str):
+        self.plan = plan
+        self.defuzz = defuzz
+        self.w = _Writer()
+        self.n_atoms = plan.n_atoms
+        self.units = {}
+        self.tables = {}
+        for out in plan.fuzzy_outputs:
+            units = dz.output_units(plan, out)
+            self.units[out.index] = units
+            self.tables[out.index] = dz.grid_tables(plan, out, units)
+        self.bands = {}
+        for out in plan.fuzzy_outputs:
+            self.bands[out.index] = self._bands(out)
+
+    def _bands(self, out: FuzzyOutputPlan):
+        p = self.plan
+        if p.system != "mamdani" or p.defuzzifier != "centroid":
+            return None
+        shapes = [out.terms[t].shape for t in self.units[out.index].term]
+        if not shapes:
+            return None
+        if p.implication == "min" and p.aggregation == "max":
+            return exact.min_max_bands(shapes, out.lo, out.hi)
+        if p.implication == "prod" and p.aggregation == "sum":
+            return exact.linear_bands(shapes, out.lo, out.hi)
+        return None
+
+    # --- the vectorised function ---
+
+    def vectorised(self) -> list[str]:
+        p, w = self.plan, self.w
+        w.lines.append("def evaluate(X, OUT):")
+        w.emit('"""X: [n_inputs, B] after the input policy; OUT: [n_outputs, B] (written)."""')
+        w.emit("B = X.shape[1]")
+        for i, inp in enumerate(p.inputs):
+            w.emit(f"# X[{i}]: input {_comment(inp.name)}")
+        plain = all(a.power == 1.0 and not a.negated for a in p.atoms) and [a.row for a in p.atoms] == list(range(len(p.rows)))
+        n_work = self.n_atoms + len(p.nodes)
+        if p.rows:
+            w.emit(f"W = np.empty(({max(n_work, 1)}, B))  # atoms, then antecedent nodes")
+            mu = "W" if plain else "MU"
+            if not plain:
+                w.emit(f"MU = np.empty(({len(p.rows)}, B))  # membership degrees")
+            self._memberships(mu)
+            if not plain:
+                self._atoms()
+            self._nodes()
+        for out in p.outputs:
+            if isinstance(out, FuzzyOutputPlan):
+                self._fuzzy_output(out)
+        for j in p.order:
+            out = p.outputs[j]
+            if isinstance(out, ExpressionOutputPlan):
+                w.emit(f"# output {j}: {_comment(out.name)}")
+                w.emit(f"OUT[{j}] = {self._expr_vec(out)}")
+        w.emit("return OUT")
+        return w.lines
+
+    def _expr_vec(self, out: ExpressionOutputPlan) -> str:
+        names = {}
+        for inp in self.plan.inputs:
+            names.setdefault(inp.name, f"X[{inp.index}]")
+        for o in self.plan.outputs:
+            names.setdefault(o.name, f"OUT[{o.index}]")
+        return _expr(out.expression, lambda n: names[n])
+
+    def _memberships(self, mu: str):
+        p, w = self.plan, self.w
+        tri_rows, tri = _stacked_triangles(p)
+        if tri_rows:
+            xin = w.const(np.array([t[0] for t in tri], dtype=np.intp), "I")
+            col = lambda k: w.const(np.array([t[k] for t in tri], dtype=float).reshape(-1, 1))  # noqa: E731
+            A, BA, Cc, CB = col(1), col(2), col(3), col(4)
+            w.emit(f"# triangles, rows {tri_rows[0]}..{tri_rows[-1]}: max(min((x-a)/(b-a), (c-x)/(c-b)), 0)")
+            w.emit(f"XT = X[{xin}]")
+            w.emit(f"L = XT - {A}")
+            w.emit(f"np.divide(L, {BA}, out=L)")
+            w.emit(f"R = np.subtract({Cc}, XT, out=XT)")
+            w.emit(f"np.divide(R, {CB}, out=R)")
+            w.emit("np.minimum(L, R, out=L)")
+            target = _rows_ref(mu, tri_rows, w)
+            if "[I" in target:
+                w.emit(f"{target} = np.maximum(L, 0.0, out=L)")
+            else:
+                w.emit(f"np.maximum(L, 0.0, out={target})")
+        done = set(tri_rows)
+        for r, row in enumerate(p.rows):
+            if r in done:
+                continue
+            s = row.shape
+            args = ", ".join(_num(v) for v in s.params())
+            w.emit(f"{mu}[{r}] = mf_{s.type}(X[{row.input}], {args})  # {_comment(p.inputs[row.input].name)} is {_comment(row.term)}")
+
+    def _atoms(self):
+        p, w = self.plan, self.w
+        for a, atom in enumerate(p.atoms):
+            expr = f"MU[{atom.row}]"
+            if atom.power != 1.0:
+                expr = f"MU[{atom.row}] ** {_num(atom.power)}"
+            if atom.negated:
+                expr = f"1.0 - {expr}"
+            w.emit(f"W[{a}] = {expr}")
+
+    def _nodes(self):
+        p, w = self.plan, self.w
+        n0 = self.n_atoms
+        k = 0
+        nodes = p.nodes
+        while k < len(nodes):
+            level, op = p.node_levels[k], nodes[k].op
+            j = k
+            while j < len(nodes) and p.node_levels[j] == level and nodes[j].op == op and len(nodes[j].children) == len(nodes[k].children):
+                j += 1
+            group = nodes[k:j]
+            target = f"W[{n0 + k}:{n0 + j}]"
+            kids = [_rows_ref("W", [n.children[c] for n in group], w) for c in range(len(group[0].children))]
+            if op == "not":
+                w.emit(f"np.subtract(1.0, {kids[0]}, out={target})")
+            elif len(kids) == 2:
+                fn = self._binary(op)
+                if fn == "probor":
+                    w.emit(f"T = {kids[0]} * {kids[1]}")
+                    w.emit(f"np.add({kids[0]}, {kids[1]}, out={target})")
+                    w.emit(f"np.subtract({target}, T, out={target})")
+                else:
+                    w.emit(f"{fn}({kids[0]}, {kids[1]}, out={target})")
+            else:
+                raise AssertionError("antecedent nodes are binary after planning")
+            k = j
+
+    def _binary(self, op):
+        p = self.plan
+        if op == "and":
+            return "np.minimum" if p.and_ == "min" else "np.multiply"
+        return "np.maximum" if p.or_ == "max" else "probor"
+
+    def _unit_strengths(self, out: FuzzyOutputPlan, target: str):
+        """Rows ``target[u]``: each unit's strength (weighted firing, aggregated per term)."""
+        p, w = self.plan, self.w
+        units = self.units[out.index]
+        roots = [p.rules[r].root for members in units.members for r in members]
+        weights = [p.rules[r].weight for members in units.members for r in members]
+        starts = np.cumsum([0] + [len(m) for m in units.members[:-1]])
+        merge = len(roots) != len(units.members)
+        combine = "np.add" if (p.system == "sugeno" or p.aggregation == "sum") else "np.maximum"
+        if not merge:
+            src = _rows_ref("W", roots, w)
+            if any(x != 1.0 for x in weights):
+                w.emit(f"np.multiply({src}, {w.const(np.array(weights).reshape(-1, 1))}, out={target})")
+            else:
+                w.emit(f"{target}[...] = {src}")
+            return
+        src = _rows_ref("W", roots, w)
+        if any(x != 1.0 for x in weights):
+            w.emit(f"F = {src} * {w.const(np.array(weights).reshape(-1, 1))}")
+            src = "F"
+        w.emit(f"{combine}.reduceat({src}, {w.const(np.array(starts, dtype=np.intp), 'I')}, axis=0, out={target})")
+
+    def _fuzzy_output(self, out: FuzzyOutputPlan):
+        p, w = self.plan, self.w
+        j = out.index
+        units = self.units[j]
+        n = len(units.term)
+        w.emit(f"# output {j}: {_comment(out.name)}, {n} units")
+        if n == 0:
+            w.emit(f"OUT[{j}] = {_num(out.no_fire)}  # no rule sets it")
+            return
+        if p.system == "sugeno":
+            self._sugeno(out)
+            return
+        bands = self.bands[j] if self.defuzz == "exact" else None
+        if self.defuzz == "exact" and bands is not None:
+            self._bands_centroid(out, bands)
+            return
+        if self.defuzz == "exact":
+            w.emit(f"S = np.empty(({n}, B))")
+            self._unit_strengths(out, "S")
+            w.emit(f"exact_rows(S, PLAN_EXACT[{j}], OUT[{j}])")
+            return
+        w.emit(f"S = np.empty(({n}, B))")
+        self._unit_strengths(out, "S")
+        self._grid(out)
+
+    def _grid(self, out: FuzzyOutputPlan):
+        p, w = self.plan, self.w
+        j = out.index
+        grid, mu, runs = self.tables[j]
+        impl = "np.minimum" if p.implication == "min" else "np.multiply"
+        agg = {"max": "np.maximum", "sum": "np.add", "probor": "probor"}[p.aggregation]
+        w.emit(f"AGG = np.empty(({len(grid)}, B))  # aggregated output set on the grid")
+        widest = max((r.stop - r.start for r in runs if len(r.units) > 1), default=0)
+        if widest:
+            w.emit(f"T = np.empty(({widest}, B))")
+        for run in runs:
+            a, b = run.start, run.stop
+            if not run.units:
+                w.emit(f"AGG[{a}:{b}] = 0.0")
+                continue
+            for i, u in enumerate(run.units):
+                m = w.const(mu[u, a:b].reshape(-1, 1).copy())
+                dest = f"AGG[{a}:{b}]" if i == 0 else f"T[:{b - a}]"
+                w.emit(f"{impl}(S[{u}:{u + 1}], {m}, out={dest})")
+                if i:
+                    if agg == "probor":
+                        w.emit(f"probor_into(AGG[{a}:{b}], T[:{b - a}])")
+                    else:
+                        w.emit(f"{agg}(AGG[{a}:{b}], T[:{b - a}], out=AGG[{a}:{b}])")
+        if p.defuzzifier == "centroid":
+            g2 = w.const(np.vstack([grid, np.ones_like(grid)]))
+            w.emit(f"ND = {g2} @ AGG")
+            w.emit(f"OUT[{j}] = {_num(out.no_fire)}")
+            w.emit(f"np.divide(ND[0], ND[1], out=OUT[{j}], where=ND[1] > 0.0)")
+        else:
+            w.emit(f"defuzz_{p.defuzzifier}(AGG, {w.const(grid)}, {_num(out.no_fire)}, OUT[{j}])")
+
+    def _bands_centroid(self, out: FuzzyOutputPlan, bands: exact.Bands):
+        w = self.w
+        j = out.index
+        n = len(self.units[j].term)
+        n_sub = n + len(bands.pairs)
+        w.emit(f"SUB = np.empty(({n_sub}, B))  # unit strengths, then min over overlapping subsets")
+        self._unit_strengths(out, f"SUB[:{n}]")
+        index = {(u,): u for u in range(n)}
+        for k, subset in enumerate(bands.pairs):
+            index[subset] = n + k
+        # one stacked minimum per subset size (a subset is its prefix subset and one more unit)
+        k = 0
+        pairs = bands.pairs
+        while k < len(pairs):
+            size = len(pairs[k])
+            e = k
+            while e < len(pairs) and len(pairs[e]) == size:
+                e += 1
+            left = _rows_ref("SUB", [index[s[:-1]] for s in pairs[k:e]], w)
+            right = _rows_ref("SUB", [s[-1] for s in pairs[k:e]], w)
+            w.emit(f"np.minimum({left}, {right}, out=SUB[{n + k}:{n + e}])")
+            k = e
+        nb = len(bands.subset)
+        degree = 3 if np.any(bands.coef[:, 2 * nb:]) else (2 if np.any(bands.coef[:, nb:2 * nb]) else 1)
+        w.emit(f"P = np.empty(({degree * nb}, B))  # band offsets u, then u^2, u^3")
+        src = _rows_ref("SUB", bands.subset, w)
+        if "[I" in src:
+            w.emit(f"np.take(SUB, {src[4:-1]}, axis=0, out=P[:{nb}])")
+        else:
+            w.emit(f"P[:{nb}] = {src}")
+        if np.any(bands.h0 != 0):
+            w.emit(f"np.subtract(P[:{nb}], {w.const(bands.h0)}, out=P[:{nb}])")
+            w.emit(f"np.maximum(P[:{nb}], 0.0, out=P[:{nb}])")
+        if np.any(np.isfinite(bands.width)):
+            w.emit(f"np.minimum(P[:{nb}], {w.const(bands.width)}, out=P[:{nb}])")
+        if degree >= 2:
+            w.emit(f"np.multiply(P[:{nb}], P[:{nb}], out=P[{nb}:{2 * nb}])")
+        if degree >= 3:
+            w.emit(f"np.multiply(P[{nb}:{2 * nb}], P[:{nb}], out=P[{2 * nb}:])")
+        coef = w.const(np.ascontiguousarray(bands.coef[:, : degree * nb]))
+        w.emit(f"ND = {coef} @ P  # [moment about the centre, area]")
+        w.emit(f"OUT[{j}] = {_num(out.no_fire)}")
+        w.emit(f"np.divide(ND[0], ND[1], out=OUT[{j}], where=ND[1] > 0.0)")
+        w.emit(f"np.add(OUT[{j}], {_num(bands.center)}, out=OUT[{j}], where=ND[1] > 0.0)")
+
+    def _sugeno(self, out: FuzzyOutputPlan):
+        p, w = self.plan, self.w
+        j = out.index
+        units = self.units[j]
+        n = len(units.term)
+        w.emit(f"S = np.empty(({n}, B))")
+        self._unit_strengths(out, "S")
+        shapes = [out.terms[t].shape for t in units.term]
+        if all(s.type == "constant" for s in shapes):
+            z = np.array([[float(s.value) for s in shapes], [1.0] * n])
+            w.emit(f"ND = {w.const(z)} @ S  # [sum w z, sum w]")
+        else:
+            coef = np.array([[float(c) for c in s.coefficients] if s.type == "linear" else [0.0] * len(p.inputs) for s in shapes])
+            const = np.array([float(s.constant) if s.type == "linear" else float(s.value) for s in shapes]).reshape(-1, 1)
+            w.emit(f"Z = {w.const(coef)} @ X + {w.const(const)}  # each term's output level")
+            w.emit("ND = np.empty((2, B))")
+            w.emit("np.multiply(S, Z, out=Z)")
+            w.emit("np.sum(Z, axis=0, out=ND[0])")
+            w.emit("np.sum(S, axis=0, out=ND[1])")
+        w.emit(f"OUT[{j}] = {_num(out.no_fire)}")
+        if p.defuzzifier == "wtsum":
+            w.emit(f"np.copyto(OUT[{j}], ND[0], where=ND[1] != 0.0)")
+        else:
+            w.emit(f"np.divide(ND[0], ND[1], out=OUT[{j}], where=ND[1] != 0.0)")
+
+    # --- the one-row function on Python floats ---
+
+    def scalar_supported(self) -> bool:
+        p = self.plan
+        if any(r.shape.type not in SCALAR_SHAPES for r in p.rows):
+            return False
+        for out in p.fuzzy_outputs:
+            if p.system == "sugeno":
+                continue
+            if p.defuzzifier != "centroid":
+                return False
+            if self.defuzz == "exact":
+                if self.bands[out.index] is None:
+                    return False
+            else:
+                if not (p.implication == "min" and p.aggregation == "max"):
+                    return False
+                grid, mu, runs = self.tables[out.index]
+                if dz.grid_subsets(grid, mu, runs) is None:
+                    return False
+        return True
+
+    def scalar(self) -> list[str]:
+        p, w = self.plan, self.w
+        args = ", ".join(f"x{i}" for i in range(len(p.inputs)))
+        w.lines.append("")
+        w.lines.append(f"def evaluate_one({args}):")
+        w.emit('"""One row on Python floats (inputs after their policy); returns a tuple of outputs."""')
+        for r, row in enumerate(p.rows):
+            w.emit(f"m{r} = {self._scalar_mf(row.shape, f'x{row.input}')}  # {_comment(p.inputs[row.input].name)} is {_comment(row.term)}")
+        for a, atom in enumerate(p.atoms):
+            e = f"m{atom.row}"
+            if atom.power != 1.0:
+                e = f"{e} ** {_num(atom.power)}"
+            if atom.negated:
+                e = f"1.0 - {e}"
+            w.emit(f"w{a} = {e}")
+        n0 = self.n_atoms
+        for k, node in enumerate(p.nodes):
+            c = [f"w{i}" for i in node.children]
+            if node.op == "not":
+                e = f"1.0 - {c[0]}"
+            elif node.op == "and":
+                e = f"({c[0]} if {c[0]} < {c[1]} else {c[1]})" if p.and_ == "min" else f"{c[0]} * {c[1]}"
+            else:
+                e = f"({c[0]} if {c[0]} > {c[1]} else {c[1]})" if p.or_ == "max" else f"{c[0]} + {c[1]} - {c[0]} * {c[1]}"
+            w.emit(f"w{n0 + k} = {e}")
+        results = {}
+        for out in p.fuzzy_outputs:
+            results[out.index] = self._scalar_output(out)
+        names = {}
+        for inp in p.inputs:
+            names.setdefault(inp.name, f"F64(x{inp.index})")
+        for o in p.outputs:
+            names.setdefault(o.name, f"o{o.index}")
+        for j in p.order:
+            out = p.outputs[j]
+            if isinstance(out, ExpressionOutputPlan):
+                w.emit(f"o{j} = {_expr(out.expression, lambda n: names[n])}")
+        w.emit("return (" + "".join(f"o{o.index}, " for o in p.outputs) + ")")
+        return w.lines
+
+    def _scalar_mf(self, s, x):
+        t = s.type
+        if t == "triangle":
+            a, b, c = (float(v) for v in s.params())
+            if a < b < c:
+                return f"max(min(({x} - {_num(a)}) / {_num(b - a)}, ({_num(c)} - {x}) / {_num(c - b)}), 0.0)"
+            e = "0.0"
+            if b != c:
+                e = f"(({_num(c)} - {x}) / {_num(c - b)} if {_num(b)} < {x} < {_num(c)} else {e})"
+            if a != b:
+                e = f"(({x} - {_num(a)}) / {_num(b - a)} if {_num(a)} < {x} < {_num(b)} else {e})"
+            return f"(1.0 if {x} == {_num(b)} else {e})"
+        if t == "trapezoid":
+            a, b, c, d = (float(v) for v in s.params())
+            y1 = f"(1.0 if {x} >= {_num(b)} else " + (f"(({x} - {_num(a)}) / {_num(b - a)} if {x} >= {_num(a)} else 0.0))" if a != b else "0.0)")
+            y2 = f"(1.0 if {x} <= {_num(c)} else " + (f"(({_num(d)} - {x}) / {_num(d - c)} if {x} <= {_num(d)} else 0.0))" if c != d else "0.0)")
+            return f"min({y1}, {y2})"
+        if t == "gaussian":
+            sigma, c = (float(v) for v in s.params())
+            return f"exp(-(({x} - {_num(c)}) ** 2) / {_num(2 * sigma**2)})"
+        raise AssertionError(t)
+
+    def _scalar_strengths(self, out: FuzzyOutputPlan) -> list[str]:
+        p, w = self.plan, self.w
+        units = self.units[out.index]
+        names = []
+        for u, members in enumerate(units.members):
+            parts = []
+            for r in members:
+                rule = p.rules[r]
+                parts.append(f"w{rule.root}" if rule.weight == 1.0 else f"{_num(rule.weight)} * w{rule.root}")
+            name = f"s{out.index}_{u}"
+            if len(parts) == 1:
+                e = parts[0]
+            elif p.system == "sugeno" or p.aggregation == "sum":
+                e = " + ".join(parts)
+            else:
+                e = f"max({', '.join(parts)})"
+            w.emit(f"{name} = {e}")
+            names.append(name)
+        return names
+
+    def _scalar_output(self, out: FuzzyOutputPlan) -> str:
+        p, w = self.plan, self.w
+        j = out.index
+        units = self.units[j]
+        if not units.term:
+            w.emit(f"o{j} = {_num(out.no_fire)}")
+            return f"o{j}"
+        s = self._scalar_strengths(out)
+        if p.system == "sugeno":
+            shapes = [out.terms[t].shape for t in units.term]
+            num, den = [], []
+            for name, sh in zip(s, shapes):
+                if sh.type == "constant":
+                    z = _num(sh.value)
+                else:
+                    z = " + ".join([f"{_num(c)} * x{i}" for i, c in enumerate(sh.coefficients) if c != 0] + [_num(sh.constant)])
+                num.append(f"{name} * ({z})")
+                den.append(name)
+            w.emit(f"num = {' + '.join(num)}")
+            w.emit(f"den = {' + '.join(den)}")
+            value = "num" if p.defuzzifier == "wtsum" else "num / den"
+            w.emit(f"o{j} = {value} if den != 0.0 else {_num(out.no_fire)}")
+            return f"o{j}"
+        w.emit("num = 0.0")
+        w.emit("den = 0.0")
+        if self.defuzz == "exact":
+            bands = self.bands[j]
+            n = len(units.term)
+            sub = list(s)
+            for k, subset in enumerate(bands.pairs):
+                prev = sub[n + 0] if False else None  # noqa: F841
+                name = f"q{j}_{k}"
+                left = sub[subset[0]] if len(subset) == 2 else None
+                members = [s[u] for u in subset]
+                e = members[0]
+                for m in members[1:]:
+                    e = f"({e} if {e} < {m} else {m})"
+                w.emit(f"{name} = {e}")
+                sub.append(name)
+            nb = len(bands.subset)
+            for b in range(nb):
+                var = sub[int(bands.subset[b])]
+                h0, width = float(bands.h0[b, 0]), float(bands.width[b, 0])
+                cm = [float(bands.coef[0, b + d * nb]) for d in range(3)]
+                ca = [float(bands.coef[1, b + d * nb]) for d in range(3)]
+                w.emit(f"if {var} > {_num(h0)}:")
+                u = f"{var} - {_num(h0)}" if h0 else var
+                if np.isfinite(width):
+                    w.emit(f"u = {u} if {u} < {_num(width)} else {_num(width)}", 2)
+                else:
+                    w.emit(f"u = {u}", 2)
+                w.emit(f"num += u * ({_num(cm[0])} + u * ({_num(cm[1])} + u * {_num(cm[2])}))", 2)
+                w.emit(f"den += u * ({_num(ca[0])} + u * ({_num(ca[1])} + u * {_num(ca[2])}))", 2)
+            w.emit(f"o{j} = {_num(bands.center)} + num / den if den > 0.0 else {_num(out.no_fire)}")
+            return f"o{j}"
+        grid, mu, runs = self.tables[j]
+        for k, sub in enumerate(dz.grid_subsets(grid, mu, runs)):
+            members = [s[u] for u in sub.units]
+            e = members[0]
+            for m in members[1:]:
+                e = f"({e} if {e} < {m} else {m})"
+            w.emit(f"t = {e}")
+            w.emit("if t > 0.0:")
+            V = w.const(sub.v, "V")
+            py, qy, p1, q1 = (w.const(t, "V") for t in (sub.p_y, sub.q_y, sub.p_1, sub.q_1))
+            op = "+=" if sub.sign > 0 else "-="
+            w.emit(f"k = bisect_left({V}, t)", 2)
+            w.emit(f"num {op} {py}[k] + t * {qy}[k]", 2)
+            w.emit(f"den {op} {p1}[k] + t * {q1}[k]", 2)
+        w.emit(f"o{j} = num / den if den > 0.0 else {_num(out.no_fire)}")
+        return f"o{j}"
+
+
+HEADER = '''"""Generated by fuzzyc from rulebook {name}: do not edit (regenerate instead)."""
+'''
+
+
+def generate(plan: Plan, defuzz: str) -> Generated:
+    """Source text (and its constants) for a plan in ``matlab`` or ``exact`` mode."""
+    b = _Builder(plan, defuzz)
+    lines = b.vectorised()
+    has_scalar = b.scalar_supported()
+    if has_scalar:
+        lines = b.scalar()
+    source = "\n".join(lines) + "\n"
+    needs = any(i.policy == "matlab" for i in plan.inputs) or any(r.shape.type not in ("triangle", "trapezoid") for r in plan.rows)
+    return Generated(source, b.w.constants, has_scalar, needs)

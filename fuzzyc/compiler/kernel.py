@@ -1,0 +1,209 @@
+"""The Kernel: binds input arrays, applies each input's out-of-range policy, checks for NaN,
+chunks large batches and calls the generated code.
+
+Policies: ``clip`` (default) clips to the range; ``error`` raises ``InputError`` naming the input
+and the first offending row; ``nan`` evaluates the row clipped and returns NaN for every output
+of that row; ``matlab`` evaluates unclipped as ``evalfis`` does. A NaN input under any policy
+but ``nan`` raises ``InputError``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+CHUNK = 2048
+"""Rows per call of the generated code: the grid buffers (101 x CHUNK floats) stay in L2."""
+
+
+class InputError(ValueError):
+    """An input value the input's policy does not accept (NaN, or out of range under ``error``)."""
+
+
+@dataclass(frozen=True)
+class KernelInput:
+    name: str
+    signal: str
+    range: tuple[float, float]
+    policy: str
+
+
+@dataclass(frozen=True)
+class KernelOutput:
+    name: str
+    range: tuple[float, float] | None
+
+
+def _first(mask) -> int:
+    return int(np.flatnonzero(mask)[0])
+
+
+class Kernel:
+    """``kernel(X)`` with X ``[B, n_inputs]`` in ``kernel.inputs`` order, or ``kernel(**arrays)``
+    by input name; returns ``[B]`` for one output, ``[B, n_outputs]`` otherwise."""
+
+    def __init__(self, plan, generated, namespace, defuzz: str, backend: str = "numpy"):
+        self.inputs = tuple(KernelInput(i.name, i.signal, i.range, i.policy) for i in plan.inputs)
+        self.outputs = tuple(KernelOutput(o.name, o.range) for o in plan.outputs)
+        self.source = generated.source
+        self.defuzz = defuzz
+        self.backend = backend
+        self.plan = plan
+        self._evaluate = namespace["evaluate"]
+        self._evaluate_one = namespace.get("evaluate_one")
+        self._errstate = generated.needs_errstate
+        self._names = tuple(i.name for i in plan.inputs)
+        self._index = {n: k for k, n in enumerate(self._names)}
+        n = len(plan.inputs)
+        self._n = n
+        self._n_out = len(plan.outputs)
+        self._lo = np.array([i.lo for i in plan.inputs]).reshape(n, 1)
+        self._hi = np.array([i.hi for i in plan.inputs]).reshape(n, 1)
+        policies = [i.policy for i in plan.inputs]
+        self._policies = tuple(policies)
+        self._clip_lo = np.where(np.array(policies) == "matlab", -np.inf, self._lo[:, 0]).reshape(n, 1)
+        self._clip_hi = np.where(np.array(policies) == "matlab", np.inf, self._hi[:, 0]).reshape(n, 1)
+        self._any_clip = any(p != "matlab" for p in policies)
+        self._error_inputs = tuple(k for k, p in enumerate(policies) if p == "error")
+        self._nan_inputs = tuple(k for k, p in enumerate(policies) if p == "nan")
+        self._strict_inputs = tuple(k for k, p in enumerate(policies) if p != "nan")
+        # scalar path: (lo, hi) per input for clipping on floats, None for matlab
+        self._scalar_bounds = tuple(None if p == "matlab" else (i.lo, i.hi) for i, p in zip(plan.inputs, policies))
+
+    def __repr__(self) -> str:
+        ins = ", ".join(i.name for i in self.inputs)
+        outs = ", ".join(o.name for o in self.outputs)
+        return f"<fuzzyc Kernel {self.plan.name!r} ({ins}) -> ({outs}), {self.backend}/{self.defuzz}>"
+
+    # --- binding ---
+
+    def _bind(self, args, signals) -> np.ndarray:
+        """Inputs as an [n_inputs, B] float array (a view where possible) and the result shape."""
+        if args and signals:
+            raise TypeError("pass either one array X of shape [B, n_inputs] or keyword arrays, not both")
+        if len(args) > 1:
+            raise TypeError(f"expected one positional array X of shape [B, {self._n}], got {len(args)} arguments")
+        if args:
+            X = np.asarray(args[0], dtype=float)
+            if X.ndim == 1 and X.shape[0] == self._n:
+                X = X.reshape(1, self._n)
+            if X.ndim != 2 or X.shape[1] != self._n:
+                raise ValueError(f"X must have shape [B, {self._n}] (inputs: {', '.join(self._names)}), got {X.shape}")
+            return X.T, (X.shape[0],)
+        missing = [n for n in self._names if n not in signals]
+        extra = sorted(set(signals) - set(self._names))
+        if missing or extra:
+            parts = []
+            if missing:
+                parts.append("missing " + ", ".join(missing))
+            if extra:
+                parts.append("unknown " + ", ".join(extra))
+            raise TypeError(f"kernel inputs are {', '.join(self._names)}: " + "; ".join(parts))
+        arrays = [np.asarray(signals[n], dtype=float) for n in self._names]
+        shape = np.broadcast_shapes(*(a.shape for a in arrays))
+        if len(shape) > 1:
+            raise ValueError(f"keyword inputs must be scalars or 1-D arrays, got shape {shape}")
+        B = shape[0] if shape else 1
+        X = np.empty((self._n, B))
+        for k, a in enumerate(arrays):
+            X[k] = a
+        return X, shape
+
+    # --- policies ---
+
+    def _check(self, X) -> np.ndarray | None:
+        """Raise for NaN (non-nan policies) and out-of-range (error policy); return the mask of
+        rows to blank under the nan policy, or None."""
+        if self._strict_inputs:
+            rows = X[list(self._strict_inputs)]
+            if np.isnan(np.add.reduce(rows, axis=None)):
+                for k in self._strict_inputs:
+                    bad = np.isnan(X[k])
+                    if bad.any():
+                        raise InputError(f"input '{self._names[k]}' is NaN at row {_first(bad)} (its out-of-range policy is '{self._policies[k]}'; use 'nan' to get NaN outputs instead)")
+        for k in self._error_inputs:
+            lo, hi = self._lo[k, 0], self._hi[k, 0]
+            bad = (X[k] < lo) | (X[k] > hi)
+            if bad.any():
+                r = _first(bad)
+                raise InputError(f"input '{self._names[k]}' = {X[k, r]!r} at row {r} is outside its range [{lo:g}, {hi:g}] (policy 'error')")
+        blank = None
+        for k in self._nan_inputs:
+            lo, hi = self._lo[k, 0], self._hi[k, 0]
+            bad = ~((X[k] >= lo) & (X[k] <= hi))
+            blank = bad if blank is None else (blank | bad)
+        return blank
+
+    def _prepare(self, X) -> np.ndarray:
+        """Contiguous [n, B] inputs after clipping (NaN under the nan policy read as lo)."""
+        if self._any_clip:
+            Xc = np.clip(X, self._clip_lo, self._clip_hi)
+        else:
+            Xc = np.array(X, dtype=float, order="C")
+        for k in self._nan_inputs:
+            np.copyto(Xc[k], self._lo[k, 0], where=np.isnan(Xc[k]))
+        return Xc
+
+    # --- calling ---
+
+    def __call__(self, *args, **signals):
+        if self._evaluate_one is not None and not args and len(signals) == self._n:
+            fast = self._call_one(signals)
+            if fast is not None:
+                return fast
+        X, shape = self._bind(args, signals)
+        B = X.shape[1]
+        if self._evaluate_one is not None and B == 1 and not shape == ():
+            fast = self._row_one([float(v) for v in X[:, 0]])
+            if fast is not None:
+                out = np.array(fast)
+                return out if self._n_out == 1 else out.reshape(1, -1)
+        blank = self._check(X)
+        result = np.empty((B, self._n_out)) if self._n_out > 1 else np.empty(B)
+        OUT = result.T if self._n_out > 1 else result.reshape(1, B)
+        if self._errstate:
+            with np.errstate(all="ignore"):
+                self._run(X, OUT, B)
+        else:
+            self._run(X, OUT, B)
+        if blank is not None and blank.any():
+            OUT[:, blank] = np.nan
+        return result[0] if shape == () else result
+
+    def _run(self, X, OUT, B):
+        evaluate = self._evaluate
+        for start in range(0, B, CHUNK):
+            stop = min(start + CHUNK, B)
+            Xc = self._prepare(X[:, start:stop])
+            evaluate(Xc, OUT[:, start:stop])
+
+    def _row_one(self, values):
+        """One row on floats with the policies applied in Python; None to take the array path."""
+        xs = []
+        for k, (v, bounds) in enumerate(zip(values, self._scalar_bounds)):
+            if v != v:
+                return None  # NaN: the array path raises or blanks with the right message
+            if bounds is not None:
+                lo, hi = bounds
+                if v < lo or v > hi:
+                    if self._policies[k] != "clip":
+                        return None
+                    v = lo if v < lo else hi
+            elif v in (np.inf, -np.inf):
+                return None
+            xs.append(v)
+        return self._evaluate_one(*xs)
+
+    def _call_one(self, signals):
+        try:
+            values = [float(signals[n]) for n in self._names]
+        except (KeyError, TypeError, ValueError):
+            return None
+        for n in self._names:
+            if np.ndim(signals[n]) != 0:
+                return None
+        out = self._row_one(values)
+        if out is None:
+            return None
+        return np.float64(out[0]) if self._n_out == 1 else np.array(out)
