@@ -19,6 +19,7 @@ from torch import nn
 
 from agents.config import Config
 from agents.networks import Actor, make_critic
+from agents.optim import Adam
 
 
 class DDPG:
@@ -40,9 +41,9 @@ class DDPG:
         self.critic_params = list(self.critic.parameters())
         self.actor_weights = [p for p in self.actor_params if p.dim() > 1]
         self.critic_weights = [p for p in self.critic_params if p.dim() > 1]
-        # fused: one C++ kernel per optimiser step (about 2x faster than foreach on CPU).
-        self.actor_optimizer = torch.optim.Adam(self.actor_params, lr=config.actor_lr, fused=True)
-        self.critic_optimizer = torch.optim.Adam(self.critic_params, lr=config.critic_lr, fused=True)
+        # one fused C++ kernel per optimiser step (agents/optim.py says why not torch.optim)
+        self.actor_optimizer = Adam(self.actor_params, lr=config.actor_lr)
+        self.critic_optimizer = Adam(self.critic_params, lr=config.critic_lr)
         self._online = self.actor_params + self.critic_params
         self._targets = list(self.actor_target.parameters()) + list(self.critic_target.parameters())
 
@@ -65,13 +66,13 @@ class DDPG:
         Returns the two losses as 0-d tensors (no `.item()`: no sync in the hot loop)."""
         target = self.td_target(rewards, next_obs, terminated)
         critic_loss = (self.critic(obs, actions) - target).pow(2).mean()
-        self.critic_optimizer.zero_grad(set_to_none=True)
+        self.critic_optimizer.zero_grad()
         critic_loss.backward()
         self._regularise(self.critic_params, self.critic_weights)
         self.critic_optimizer.step()
 
         actor_loss = -self.critic(obs, self.actor(obs)).mean()
-        self.actor_optimizer.zero_grad(set_to_none=True)
+        self.actor_optimizer.zero_grad()
         # inputs=: autograd skips the critic's weight gradients it does not need here.
         actor_loss.backward(inputs=self.actor_params)
         self._regularise(self.actor_params, self.actor_weights)

@@ -19,6 +19,7 @@ ROOM = 6.0
 MAX_RANGE = 6.0
 ENV_ID = "FakeNav-v0"
 VECTOR_ENV_ID = "FakeNavVector-v0"
+WIDE_ENV_ID = "FakeNavWide-v0"  # 9 beams: another observation size
 
 
 class FakeNavEnv(gymnasium.Env):
@@ -148,6 +149,8 @@ def register() -> None:
         gymnasium.register(ENV_ID, entry_point=make_fake)
     if VECTOR_ENV_ID not in gymnasium.registry:
         gymnasium.register(VECTOR_ENV_ID, entry_point=make_fake, vector_entry_point=FakeNavVectorEnv)
+    if WIDE_ENV_ID not in gymnasium.registry:
+        gymnasium.register(WIDE_ENV_ID, entry_point=make_fake, kwargs={"beams": 9})
 
 
 register()

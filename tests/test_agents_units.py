@@ -202,7 +202,7 @@ def test_matlab_preset_has_specs_options():
 def test_wilson_interval_known_values():
     low, high = wilson_interval(71, 100)
     assert low == pytest.approx(0.6146, abs=1e-3) and high == pytest.approx(0.7898, abs=1e-3)
-    assert wilson_interval(0, 10)[0] == 0.0 and wilson_interval(10, 10)[1] == pytest.approx(1.0)
+    assert wilson_interval(0, 10)[0] == 0.0 and wilson_interval(10, 10)[1] == 1.0
 
 
 def test_moving_average_uses_what_it_has_then_the_window():
@@ -211,3 +211,22 @@ def test_moving_average_uses_what_it_has_then_the_window():
     assert average.add(1) == 2
     average.add(2)
     assert average.add(6) == pytest.approx(3)
+
+
+def test_our_adam_is_torch_fused_adam_bitwise():
+    from agents.optim import Adam
+
+    torch.manual_seed(0)
+    ours = [torch.nn.Parameter(torch.randn(5, 3)), torch.nn.Parameter(torch.randn(3))]
+    theirs = [torch.nn.Parameter(p.detach().clone()) for p in ours]
+    a, b = Adam(ours, lr=1e-3), torch.optim.Adam(theirs, lr=1e-3, fused=True)
+    for _ in range(25):
+        grads = [torch.randn_like(p) for p in ours]
+        for p, q, g in zip(ours, theirs, grads):
+            p.grad, q.grad = g.clone(), g.clone()
+        a.step()
+        b.step()
+    assert all(torch.equal(p, q) for p, q in zip(ours, theirs))
+    restored = Adam([torch.nn.Parameter(p.detach().clone()) for p in ours], lr=1e-3)
+    restored.load_state_dict(a.state_dict())
+    assert all(torch.equal(x, y) for x, y in zip(restored.exp_avg_sq, a.exp_avg_sq))
