@@ -23,9 +23,24 @@ def make(env_id="fuzzynav/Avoid-v0", **kw):
     return gym.make(env_id, **kw)
 
 
+def _compiler_works():
+    try:
+        import fuzzyc
+        import rulebooks
+
+        fuzzyc.compile(fuzzyc.load(rulebooks.path("paper.fz")))
+        return True
+    except Exception:
+        return False
+
+
+RULEBOOKS = ["fake"] + (["default"] if _compiler_works() else [])
+
+
+@pytest.mark.parametrize("rulebook", RULEBOOKS)
 @pytest.mark.parametrize("env_id", IDS)
-def test_gymnasium_env_checker_passes_without_warnings(env_id):
-    env = make(env_id, render_mode="rgb_array")
+def test_gymnasium_env_checker_passes_without_warnings(env_id, rulebook):
+    env = make(env_id, render_mode="rgb_array", rulebook=FakeKernel() if rulebook == "fake" else None)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         gym_check_env(env.unwrapped)
