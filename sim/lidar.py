@@ -182,4 +182,4 @@ class Lidar:
         max range, clipped to [0, max_range] (so the scaled observation stays in [-1, 1])."""
         r = self.config.max_range
         noisy = np.where(ranges >= r, r, ranges + self.config.noise_sigma * noise)
-        return np.clip(noisy, 0.0, r)
+        return np.minimum(np.maximum(noisy, 0.0), r)

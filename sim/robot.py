@@ -22,7 +22,7 @@ class RobotConfig:
 
 def command(action: np.ndarray, config: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
     """Actions [N, 2] in [-1, 1] -> linear speed v [N] in [0, vmax], angular speed w [N]."""
-    a = np.clip(action, -1.0, 1.0)
+    a = np.minimum(np.maximum(action, -1.0), 1.0)  # np.clip costs several times more on tiny arrays
     return 0.5 * config.max_linear_speed * (a[:, 0] + 1.0), config.max_angular_speed * a[:, 1]
 
 
