@@ -20,10 +20,28 @@ def run(capsys, *argv):
     return code, out, err
 
 
-def test_validate_accepts_foreign_fixtures(capsys):
-    code, out, _ = run(capsys, "validate", FIXTURES / "paper.fis")
+@pytest.mark.parametrize("name", ["paper.fis", "paper.fll"])
+def test_validate_accepts_foreign_fixtures(capsys, name):
+    code, out, _ = run(capsys, "validate", FIXTURES / name)
     assert code == 0, out
-    assert "paper.fis: ok (0 errors, 0 warnings)" in out
+    assert f"{name}: ok (0 errors, 0 warnings)" in out
+
+
+def test_validate_locates_errors_in_foreign_files(tmp_path, capsys):
+    bad = tmp_path / "bad.fll"
+    bad.write_text((FIXTURES / "paper.fll").read_text().replace("term: VL Triangle", "term: VL Triangel"))
+    code, out, _ = run(capsys, "validate", bad)
+    assert code == 1
+    assert f"{bad}:6:12: error[unknown-shape]: 'Triangel' is not a fuzzylite term fuzzyc has" in out
+
+
+def test_convert_fll_to_yaml_and_back(tmp_path, capsys):
+    yaml_path, fll = tmp_path / "paper.yaml", tmp_path / "paper.fll"
+    assert run(capsys, "convert", FIXTURES / "paper.fll", yaml_path)[0] == 0
+    code, out, err = run(capsys, "convert", yaml_path, fll)
+    assert code == 0, err
+    assert "warning[resolution]" in err
+    assert fuzzyc.load(fll) == fuzzyc.load(FIXTURES / "paper.fll")
 
 
 def test_convert_round_trip_through_fis(tmp_path, capsys):

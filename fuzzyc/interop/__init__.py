@@ -15,13 +15,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from fuzzyc.diagnostics import Diagnostic, RulebookError, error
-from fuzzyc.interop import fis
+from fuzzyc.interop import fis, fll
 from fuzzyc.interop.lower import lower
 from fuzzyc.model import Rulebook
 
-EXTENSIONS = {".fis": "fis"}
-READERS = {"fis": fis.read_fis}
-FORMATS = {"fis": (fis.CAPABILITIES, fis.write_fis)}
+EXTENSIONS = {".fis": "fis", ".fll": "fll"}
+READERS = {"fis": fis.read_fis, "fll": fll.read_fll}
+FORMATS = {"fis": (fis.CAPABILITIES, fis.write_fis), "fll": (fll.CAPABILITIES, fll.write_fll)}
+NOTES = {"fll": fll.notes}
+"""Format -> what a reader of the file should know that is not a drop (e.g. how it samples)."""
 LOSSY_HINT = "pass --lossy to convert anyway, dropping it with a warning"
 
 
@@ -52,7 +54,8 @@ def convert(rulebook: Rulebook, format: str, lossy: bool = False) -> tuple[str, 
         raise LossyConversion([*dropped, error(
             "lossy", f"{capabilities.format} cannot express any output of this rulebook: nothing is left to convert",
             rulebook.span)])
-    return write(result), dropped
+    notes = NOTES.get(format, lambda _: [])(result)
+    return write(result), dropped + notes
 
 
 def _strict(format: str):
