@@ -118,10 +118,8 @@ def run_train(args: argparse.Namespace) -> int:
         return EXIT_INTERRUPTED
     _plot_training(run, config)
     c = result.counters
-    print(
-        f"stopped on {result.reason}: {c.episodes} episodes, {c.global_step} steps, "
-        f"average reward {result.average_reward:.3f}; run directory {run}"
-    )
+    average = f"average reward {result.average_reward:.3f}" if c.episodes else "no episode finished"
+    print(f"stopped on {result.reason}: {c.episodes} episodes, {c.global_step} steps, {average}; run directory {run}")
     return 0
 
 
@@ -144,9 +142,7 @@ def _new_config(args: argparse.Namespace) -> Config:
     if args.episodes is not None or args.steps is not None:
         overrides["episodes"] = args.episodes
         overrides["steps"] = args.steps
-    for item in args.set:
-        key, value = _split_setting(item)
-        overrides[key] = parse_value(config, key, value)
+    _apply_settings(config, overrides, args.set)
     return apply_overrides(config, overrides)
 
 
@@ -183,9 +179,7 @@ def _resume_config(args: argparse.Namespace):
         overrides["episodes"] = None if args.episodes is None else counters["episodes"] + args.episodes
         overrides["steps"] = None if args.steps is None else counters["global_step"] + args.steps
     overrides.update(_flag_overrides(args))
-    for item in args.set:
-        key, value = _split_setting(item)
-        overrides[key] = parse_value(config, key, value)
+    _apply_settings(config, overrides, args.set)
     config = apply_overrides(config, overrides)
     finished = (config.episodes is not None and counters["episodes"] >= config.episodes) or (
         config.steps is not None and counters["global_step"] >= config.steps
@@ -197,6 +191,16 @@ def _resume_config(args: argparse.Namespace):
         )
     rundir.truncate_log(run, counters["episodes"])
     return run, config, data, rulebook_sha
+
+
+def _apply_settings(config: Config, overrides: dict, settings: list[str]) -> None:
+    """`--set key=value`, in order; `env_kwargs` merges into the env's arguments."""
+    for item in settings:
+        key, value = _split_setting(item)
+        parsed = parse_value(config, key, value)
+        if key == "env_kwargs":
+            parsed = {**overrides.get("env_kwargs", config.env_kwargs), **parsed}
+        overrides[key] = parsed
 
 
 def _split_setting(item: str) -> tuple[str, str]:

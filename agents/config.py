@@ -17,7 +17,7 @@ from typing import Any
 @dataclass
 class Config:
     # --- the environment -------------------------------------------------------------------
-    env_id: str = "fuzzynav/Avoid-v0"
+    env_id: str = "sim:fuzzynav/Avoid-v0"
     """gymnasium id of the environment (any env with Box observation and action spaces)."""
     env_kwargs: dict = field(default_factory=dict)
     """keyword arguments for `gymnasium.make` / `make_vec` (for fuzzynav: `map`, `rulebook`)."""

@@ -13,7 +13,9 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-TASK_ENV_IDS = {"avoid": "fuzzynav/Avoid-v0", "goal": "fuzzynav/Goal-v0"}
+# gymnasium 1.x reads no plugin entry points: the `module:` prefix makes gymnasium import the
+# simulator package that registers these ids (agents itself never imports it).
+TASK_ENV_IDS = {"avoid": "sim:fuzzynav/Avoid-v0", "goal": "sim:fuzzynav/Goal-v0"}
 
 
 class EnvError(RuntimeError):
@@ -60,6 +62,28 @@ def check_spaces(envs: gymnasium.vector.VectorEnv, env_id: str) -> None:
         raise EnvError(f"{env_id}: DDPG needs a flat Box action space, got {act_space}")
     if not (np.all(np.isfinite(act_space.low)) and np.all(np.isfinite(act_space.high))):
         raise EnvError(f"{env_id}: the action space must be bounded, got {act_space}")
+
+
+def supports_reset_mask(envs) -> bool:
+    """Can single sub-envs be reset with our seeds (`options['reset_mask']`, gymnasium 1.x)?
+
+    gymnasium's own vector envs can. For any other vector env we probe once, at construction: a
+    masked reset of sub-env 0 must leave the other sub-envs' observations alone. Without it the
+    loop falls back to the env's own NEXT_STEP autoreset."""
+    n = envs.num_envs
+    if n == 1:
+        return True
+    if isinstance(envs.unwrapped, (gymnasium.vector.SyncVectorEnv, gymnasium.vector.AsyncVectorEnv)):
+        return True
+    seeds = [episode_seed(987_654, i) for i in range(n)]
+    before, _ = envs.reset(seed=seeds)
+    mask = np.zeros(n, dtype=bool)
+    mask[0] = True
+    try:
+        after, _ = envs.reset(seed=[seeds[0] + 1] + [None] * (n - 1), options={"reset_mask": mask})
+    except (TypeError, KeyError, ValueError):
+        return False
+    return bool(np.array_equal(np.asarray(before)[1:], np.asarray(after)[1:]))
 
 
 def dims(envs: gymnasium.vector.VectorEnv) -> tuple[int, int]:

@@ -19,7 +19,17 @@ import torch
 
 from agents import checkpoint, rundir
 from agents.config import Config
-from agents.envs import TASK_ENV_IDS, dims, episode_seed, info_array, info_rows, make_envs, reset_some, ActionScale
+from agents.envs import (
+    TASK_ENV_IDS,
+    ActionScale,
+    dims,
+    episode_seed,
+    info_array,
+    info_rows,
+    make_envs,
+    reset_some,
+    supports_reset_mask,
+)
 from agents.metrics import summarise_tasks
 from agents.networks import Actor
 from agents.progress import Progress
@@ -75,6 +85,10 @@ def evaluate_map(actor, data, env_id, kwargs, tasks, seed, num_envs, keep_paths,
     obs_dim, act_dim = dims(envs)
     checkpoint.check_compatible(data, obs_dim, act_dim, f"{env_id} {kwargs}")
     scale = ActionScale(envs.single_action_space)
+    # without masked resets the env's own autoreset starts the next task (seeded by the env's
+    # generator, so then the task set also depends on num_envs)
+    seeded = supports_reset_mask(envs)
+    pending = np.zeros(n, dtype=bool)
 
     start = time.perf_counter()
     slot_task = np.arange(n)
@@ -95,15 +109,19 @@ def evaluate_map(actor, data, env_id, kwargs, tasks, seed, num_envs, keep_paths,
             actions = actor(torch.from_numpy(obs)).numpy()
             next_obs, rewards, terminated, truncated, info = envs.step(scale(actions))
             obs = np.asarray(next_obs, dtype=np.float32).copy()
-            reward += rewards
-            length += 1
-            steps += n
+            stepped = ~pending
+            reward[stepped] += np.asarray(rewards)[stepped]
+            length[stepped] += 1
+            steps += int(stepped.sum())
+            if pending.any():  # these rows are the first observations of their new tasks
+                _start_paths(paths, info, pending & active, slot_task, keep_paths, n)
+                pending[:] = False
             poses = info_rows(info, "pose", n, 3)
             if poses is not None:
                 for i, k in enumerate(slot_task):
-                    if active[i] and k in paths:
+                    if active[i] and stepped[i] and isinstance(paths.get(k), list):
                         paths[k].append((float(poses[i, 0]), float(poses[i, 1])))
-            done = np.logical_or(terminated, truncated) & active
+            done = np.logical_or(terminated, truncated) & active & stepped
             if not done.any():
                 continue
             success = info_array(info, "success", n) if "success" in info else None
@@ -134,10 +152,13 @@ def evaluate_map(actor, data, env_id, kwargs, tasks, seed, num_envs, keep_paths,
                     active[i] = False
             restart = done & active
             if restart.any():
-                infos = reset_some(envs, restart, [episode_seed(seed, k) for k in slot_task], obs)
-                _start_paths(paths, infos, restart, slot_task, keep_paths, n)
                 reward[restart] = 0.0
                 length[restart] = 0
+                if seeded:
+                    infos = reset_some(envs, restart, [episode_seed(seed, k) for k in slot_task], obs)
+                    _start_paths(paths, infos, restart, slot_task, keep_paths, n)
+                else:
+                    pending = restart.copy()
             progress.update(len(results), steps, float(np.mean([r["reward"] for r in results])), successes / len(results))
     wall = time.perf_counter() - start
     envs.close()

@@ -24,7 +24,7 @@ from agents import checkpoint, rundir
 from agents.buffer import ReplayBuffer
 from agents.config import Config
 from agents.ddpg import DDPG
-from agents.envs import ActionScale, dims, episode_seed, info_array, make_envs, reset_some
+from agents.envs import ActionScale, dims, episode_seed, info_array, make_envs, reset_some, supports_reset_mask
 from agents.metrics import MovingAverage
 from agents.noise import make_noise
 from agents.progress import Progress
@@ -83,6 +83,10 @@ def train(
 
     envs = make_envs(config.env_id, config.num_envs, config.env_kwargs)
     n = config.num_envs
+    # Seeded resets of single sub-envs where the env allows; else its own NEXT_STEP autoreset,
+    # whose reset step is no transition (`pending` marks it).
+    seeded = supports_reset_mask(envs)
+    pending = np.zeros(n, dtype=bool)
     obs_dim, act_dim = dims(envs)
     scale = ActionScale(envs.single_action_space)
     agent = make_agent(config, obs_dim, act_dim)
@@ -125,6 +129,18 @@ def train(
     episode_length = np.zeros(n, dtype=np.int64)
     episode_q0 = agent.q_value(obs).astype(np.float64)
 
+    def number_episodes(mask: np.ndarray) -> None:
+        count = int(mask.sum())
+        slot_episode[mask] = counters.episodes_started + np.arange(count)
+        counters.episodes_started += count
+
+    def begin_episodes(mask: np.ndarray, first_obs: np.ndarray) -> None:
+        episode_reward[mask] = 0.0
+        episode_length[mask] = 0
+        if noise is not None:
+            noise.reset(mask)
+        episode_q0[mask] = agent.q_value(first_obs[mask])
+
     log = open(run_dir / rundir.LOG, "a")
     progress = progress or Progress(config.episodes, config.steps, enabled=False)
     progress.begin(counters.episodes, counters.global_step)
@@ -153,7 +169,10 @@ def train(
             "reward_window": list(reward_average.values),
             "slot_episode": slot_episode.tolist(),
             # every slot at the first step of its episode: the resume will be bitwise exact
-            "exact": bool(np.all(episode_length == 0)) and (config.save_buffer or len(buffer) == 0),
+            "exact": seeded
+            and not pending.any()
+            and bool(np.all(episode_length == 0))
+            and (config.save_buffer or len(buffer) == 0),
         }
 
     def save() -> Path:
@@ -181,12 +200,25 @@ def train(
             next_obs, rewards, terminated, truncated, info = envs.step(scale(actions))
             next_obs = np.asarray(next_obs, dtype=np.float32)
             rewards = np.asarray(rewards, dtype=np.float32)
-            # next_obs of a finished episode is its last observation (autoreset NEXT_STEP: the
-            # reset comes only with our own seeded reset below), so every row is a real transition.
-            buffer.add(obs, actions, rewards, next_obs, np.asarray(terminated, dtype=np.float32))
-            episode_reward += rewards
-            episode_length += 1
-            counters.global_step += n
+            # next_obs of a finished episode is its last observation (autoreset NEXT_STEP), so
+            # with seeded resets every row is a real transition.
+            if not pending.any():
+                buffer.add(obs, actions, rewards, next_obs, np.asarray(terminated, dtype=np.float32))
+                episode_reward += rewards
+                episode_length += 1
+                counters.global_step += n
+            else:  # autoreset fallback: the pending rows were reset by this step, not stepped
+                real = ~pending
+                buffer.add(obs[real], actions[real], rewards[real], next_obs[real],
+                           np.asarray(terminated, dtype=np.float32)[real])  # fmt: skip
+                episode_reward[real] += rewards[real]
+                episode_length[real] += 1
+                counters.global_step += int(real.sum())
+                number_episodes(pending)
+                begin_episodes(pending, next_obs)
+                terminated = np.logical_and(terminated, real)
+                truncated = np.logical_and(truncated, real)
+                pending[:] = False
 
             # --- learn -----------------------------------------------------------------------------
             if counters.global_step >= config.learning_starts and len(buffer) >= min_buffer:
@@ -218,18 +250,13 @@ def train(
                         reason = reason or "episodes"
                 log.flush()
 
-                # seeded reset of the finished slots, each with the next episode's seed
-                new_episodes = counters.episodes_started + np.arange(int(done.sum()))
-                counters.episodes_started += int(done.sum())
-                slot_episode[done] = new_episodes
-                seeds = [episode_seed(config.seed, i) for i in slot_episode]
-                obs = obs.copy()
-                reset_some(envs, done, seeds, obs)
-                if noise is not None:
-                    noise.reset(done)
-                episode_reward[done] = 0.0
-                episode_length[done] = 0
-                episode_q0[done] = agent.q_value(obs[done])
+                if seeded:  # reset the finished slots now, each with its next episode's seed
+                    number_episodes(done)
+                    obs = obs.copy()
+                    reset_some(envs, done, [episode_seed(config.seed, i) for i in slot_episode], obs)
+                    begin_episodes(done, obs)
+                else:
+                    pending = done.copy()
 
                 success_rate = counters.successes / counters.success_reports if counters.success_reports else None
                 progress.update(counters.episodes, counters.global_step, reward_average.mean, success_rate)

@@ -205,7 +205,7 @@ def test_ctrl_c_saves_a_checkpoint_and_exits_130(tmp_path):
 
 def fuzzynav_env_ready() -> bool:
     try:
-        gymnasium.make("fuzzynav/Avoid-v0").close()
+        gymnasium.make("sim:fuzzynav/Avoid-v0").close()
         return True
     except Exception:
         return False
@@ -213,11 +213,17 @@ def fuzzynav_env_ready() -> bool:
 
 @pytest.mark.skipif(not fuzzynav_env_ready(), reason="fuzzynav/Avoid-v0 is not available yet")
 def test_end_to_end_on_fuzzynav(tmp_path):
-    rulebooks = Path(__file__).resolve().parents[1] / "rulebooks"
-    rulebook = next(iter(sorted(rulebooks.glob("paper.*"))), None)
-    args = ["--rulebook", rulebook] if rulebook else []
+    rulebook = Path(__file__).resolve().parents[1] / "rulebooks" / "paper.fz"
     run = tmp_path / "nav"
-    fuzzynav("train", *args, "--map", "simple", "--task", "avoid", "--steps", 300, "--seed", 0, "--out", run,
-             "--preset", "matlab", "--no-progress", check=0)  # fmt: skip
-    fuzzynav("evaluate", run, "--maps", "simple", "--tasks", 4, "--num-envs", 4, "--no-progress", check=0)
-    assert json.loads((run / "evaluation.json").read_text())["maps"]["simple"]["tasks"] == 4
+    short = ["--set", "env_kwargs={episode_steps: 60}"]  # 6 s episodes keep the test short
+    done = fuzzynav("train", "--rulebook", rulebook, "--map", "simple", "--task", "avoid", "--steps", 250,
+                    "--seed", 0, "--out", run, "--preset", "matlab", "--no-progress", *short, check=0)  # fmt: skip
+    assert "stopped on steps" in done.stdout
+    config = json.loads((run / "config.json").read_text())
+    assert config["env_kwargs"] == {"map": "simple", "rulebook": str(rulebook), "episode_steps": 60}
+    records = [json.loads(line) for line in (run / "training.jsonl").read_text().splitlines()]
+    assert records and all(r["path_length"] is not None and r["success"] is not None for r in records)
+    fuzzynav("evaluate", run, "--maps", "simple,complex", "--tasks", 6, "--num-envs", 3, "--no-progress", check=0)
+    report = json.loads((run / "evaluation.json").read_text())["maps"]
+    assert report["simple"]["tasks"] == report["complex"]["tasks"] == 6
+    assert (run / "trajectories-simple.png").exists() and (run / "training.png").exists()

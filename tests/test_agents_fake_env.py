@@ -20,6 +20,7 @@ MAX_RANGE = 6.0
 ENV_ID = "FakeNav-v0"
 VECTOR_ENV_ID = "FakeNavVector-v0"
 WIDE_ENV_ID = "FakeNavWide-v0"  # 9 beams: another observation size
+AUTORESET_ENV_ID = "FakeNavAutoreset-v0"  # a native vector env that ignores options['reset_mask']
 
 
 class FakeNavEnv(gymnasium.Env):
@@ -99,8 +100,9 @@ class FakeNavVectorEnv(VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs: int = 1, max_episode_steps: int = 60, **kwargs):
+    def __init__(self, num_envs: int = 1, max_episode_steps: int = 60, reset_mask: bool = True, **kwargs):
         self.num_envs = num_envs
+        self.reset_mask = reset_mask
         self.envs = [make_fake(max_episode_steps, **kwargs) for _ in range(num_envs)]
         self.single_observation_space = self.envs[0].observation_space
         self.single_action_space = self.envs[0].action_space
@@ -117,7 +119,8 @@ class FakeNavVectorEnv(VectorEnv):
 
     def reset(self, *, seed=None, options=None):
         seeds = seed if isinstance(seed, list) else [None if seed is None else seed + i for i in range(self.num_envs)]
-        mask = (options or {}).get("reset_mask", np.ones(self.num_envs, dtype=bool))
+        mask = (options or {}).get("reset_mask") if self.reset_mask else None
+        mask = np.ones(self.num_envs, dtype=bool) if mask is None else mask
         infos = []
         for i, env in enumerate(self.envs):
             if mask[i]:
@@ -149,6 +152,9 @@ def register() -> None:
         gymnasium.register(ENV_ID, entry_point=make_fake)
     if VECTOR_ENV_ID not in gymnasium.registry:
         gymnasium.register(VECTOR_ENV_ID, entry_point=make_fake, vector_entry_point=FakeNavVectorEnv)
+    if AUTORESET_ENV_ID not in gymnasium.registry:
+        gymnasium.register(AUTORESET_ENV_ID, entry_point=make_fake, vector_entry_point=FakeNavVectorEnv,
+                           kwargs={"reset_mask": False})  # fmt: skip
     if WIDE_ENV_ID not in gymnasium.registry:
         gymnasium.register(WIDE_ENV_ID, entry_point=make_fake, kwargs={"beams": 9})
 

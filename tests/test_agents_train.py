@@ -126,3 +126,38 @@ def test_checkpoint_loads_with_weights_only_and_acts_the_same(tmp_path):
     obs = np.random.default_rng(0).uniform(-1, 1, (16, data["obs_dim"])).astype(np.float32)
     with torch.no_grad():
         np.testing.assert_array_equal(actor(torch.from_numpy(obs)).numpy(), agent.act(obs))
+
+
+def test_masked_resets_are_detected_or_refused():
+    from agents.envs import make_envs, supports_reset_mask
+
+    assert supports_reset_mask(make_envs(fake.VECTOR_ENV_ID, 3, {}))
+    assert supports_reset_mask(make_envs(fake.ENV_ID, 3, {}))  # gymnasium's SyncVectorEnv
+    assert not supports_reset_mask(make_envs(fake.AUTORESET_ENV_ID, 3, {}))
+
+
+def test_autoreset_fallback_stores_no_reset_step(tmp_path):
+    # an env that only autoresets: the step that resets a sub-env is not a transition
+    cfg = config(env_id=fake.AUTORESET_ENV_ID, num_envs=3, steps=400, episodes=None,
+                 random_steps=10_000, learning_starts=10_000)  # fmt: skip
+    result, data = run(tmp_path, "autoreset", cfg)
+    buffer = data["buffer"]
+    assert buffer["size"] == result.counters.global_step
+    finished = sum(r["length"] for r in result.records)
+    assert finished <= buffer["size"] < finished + 3 * 60  # the rest: the 3 in-flight episodes
+    # a stored reset step would pair an episode's last observation with its reward of 0.0
+    assert buffer["terminated"].sum() == sum(r["collision"] for r in result.records)
+    assert not data["exact"] or all(r["length"] for r in result.records)
+
+
+def test_evaluate_runs_on_an_autoreset_only_env(tmp_path):
+    from agents.evaluate import evaluate_map
+    from agents.networks import Actor
+    from agents.progress import Progress
+
+    _, data = run(tmp_path, "for-eval", config(episodes=1))
+    actor = Actor(data["obs_dim"], data["act_dim"], data["config"]["actor_hidden"])
+    actor.load_state_dict(data["agent"]["actor"])
+    summary, samples = evaluate_map(actor, data, fake.AUTORESET_ENV_ID, {}, 9, 0, 4, 3, Progress(9, None, enabled=False))
+    assert summary["tasks"] == 9 and len(samples) == 3
+    assert all(len(s["xy"]) >= 1 for s in samples)
