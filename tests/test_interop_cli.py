@@ -115,3 +115,16 @@ def test_installed_program_converts(tmp_path):
                            capture_output=True, text=True, timeout=60)
     assert check.returncode == 0, check.stdout
     assert rule_set(fuzzyc.load(out)) == rule_set(fuzzyc.load(RULEBOOKS / "paper.fz"))
+
+
+@pytest.mark.parametrize("ext", [".fis", ".fll", ".fcl"])
+def test_convert_round_trip_every_foreign_format(tmp_path, capsys, ext):
+    foreign, back = tmp_path / f"paper{ext}", tmp_path / "back.yaml"
+    assert run(capsys, "convert", RULEBOOKS / "paper.fz", foreign)[0] == 1  # units at least are lossy everywhere
+    code, _, err = run(capsys, "convert", RULEBOOKS / "paper.fz", foreign, "--lossy")
+    assert code == 0, err
+    code, out, _ = run(capsys, "validate", foreign)
+    assert code == 0 and "ok (0 errors, 0 warnings)" in out
+    assert run(capsys, "convert", foreign, back)[0] == 0
+    paper = fuzzyc.load(RULEBOOKS / "paper.fz")
+    assert variables(fuzzyc.load(back)) == variables(paper) and rule_set(fuzzyc.load(back)) == rule_set(paper)

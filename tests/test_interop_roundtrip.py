@@ -75,8 +75,10 @@ def test_rich_rulebook_names_each_drop():
     assert any("points term 'edge'" in m for m in messages["fis"])
     assert any("signal binding of 'y'" in m for m in messages["fll"])
     assert not any("hedge" in m for m in messages["fll"])
-    for found in messages.values():
-        assert any("'not' over a compound condition" in m for m in found)
+    for fmt in ("fis", "fll"):
+        assert any("'not' over a compound condition" in m for m in messages[fmt])
+    assert not any("'not'" in m or "points" in m for m in messages["fcl"])
+    assert any("hedge very" in m for m in messages["fcl"])
 
 
 def test_fixtures_evaluate_like_paper_fz():

@@ -15,13 +15,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from fuzzyc.diagnostics import Diagnostic, RulebookError, error
-from fuzzyc.interop import fis, fll
+from fuzzyc.interop import fcl, fis, fll
 from fuzzyc.interop.lower import lower
 from fuzzyc.model import Rulebook
 
-EXTENSIONS = {".fis": "fis", ".fll": "fll"}
-READERS = {"fis": fis.read_fis, "fll": fll.read_fll}
-FORMATS = {"fis": (fis.CAPABILITIES, fis.write_fis), "fll": (fll.CAPABILITIES, fll.write_fll)}
+EXTENSIONS = {".fis": "fis", ".fll": "fll", ".fcl": "fcl"}
+READERS = {"fis": fis.read_fis, "fll": fll.read_fll, "fcl": fcl.read_fcl}
+FORMATS = {
+    "fis": (fis.CAPABILITIES, fis.write_fis),
+    "fll": (fll.CAPABILITIES, fll.write_fll),
+    "fcl": (fcl.CAPABILITIES, fcl.write_fcl),
+}
 NOTES = {"fll": fll.notes}
 """Format -> what a reader of the file should know that is not a drop (e.g. how it samples)."""
 LOSSY_HINT = "pass --lossy to convert anyway, dropping it with a warning"
