@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import gymnasium
+
 import numpy as np
 import pytest
 import torch
@@ -161,3 +163,33 @@ def test_evaluate_runs_on_an_autoreset_only_env(tmp_path):
     summary, samples = evaluate_map(actor, data, fake.AUTORESET_ENV_ID, {}, 9, 0, 4, 3, Progress(9, None, enabled=False))
     assert summary["tasks"] == 9 and len(samples) == 3
     assert all(len(s["xy"]) >= 1 for s in samples)
+
+
+def fuzzynav_ready() -> bool:
+    try:
+        gymnasium.make("sim:fuzzynav/Avoid-v0").close()
+        return True
+    except Exception:
+        return False
+
+
+@pytest.mark.skipif(not fuzzynav_ready(), reason="fuzzynav/Avoid-v0 is not available yet")
+def test_resume_is_exact_on_fuzzynav(tmp_path):
+    from pathlib import Path
+
+    rulebook = Path(__file__).resolve().parents[1] / "rulebooks" / "paper.fz"
+    kwargs = {"map": "simple", "rulebook": str(rulebook), "episode_steps": 40}
+
+    def nav(episodes):
+        return apply_overrides(
+            preset("matlab"),
+            dict(env_id="sim:fuzzynav/Avoid-v0", env_kwargs=kwargs, episodes=episodes, learning_starts=32,
+                 batch_size=32, buffer_size=10_000, checkpoint_every=0),
+        )  # fmt: skip
+
+    _, whole = run(tmp_path, "whole", nav(3))
+    _, part = run(tmp_path, "part", nav(2))
+    _, resumed = run(tmp_path, "part", nav(3), resume=part)
+    assert_same_tree(resumed["agent"], whole["agent"])
+    assert_same_tree(resumed["buffer"], whole["buffer"])
+    assert_same_tree(resumed["noise"], whole["noise"])
