@@ -169,6 +169,9 @@ def _resume_config(args: argparse.Namespace):
     path, rulebook_sha, note = rundir.rulebook_for(run, data.get("rulebook_sha256"), args.rulebook)
     if note:
         print(f"fuzzynav: {note}", file=sys.stderr)
+    if args.rulebook is not None:  # training goes on with it: the run now keeps this one
+        copy, rulebook_sha = rundir.store_rulebook(run, args.rulebook)
+        path = str(copy)
     if not data.get("exact", False):
         print("fuzzynav: note: this checkpoint was taken mid-episode; the interrupted episodes start over", file=sys.stderr)
     overrides: dict = {}

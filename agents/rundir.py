@@ -55,6 +55,9 @@ def store_rulebook(out: Path, rulebook: str | Path) -> tuple[Path, str]:
         raise RunDirError(f"cannot read rulebook {source}: {error.strerror}") from None
     copy = out / ("rulebook" + (source.suffix or ".txt"))
     if copy.resolve() != source.resolve():
+        for old in out.glob("rulebook.*"):  # one rulebook per run: the one in use
+            if old.name != RULEBOOK_HASH:
+                old.unlink()
         copy.write_text(text, encoding="utf-8")
     digest = sha256_text(text)
     (out / RULEBOOK_HASH).write_text(f"{digest}  {copy.name}\n")

@@ -167,7 +167,7 @@ def main() -> None:
     parser.add_argument("--fuzzynav-steps", type=int, default=5000)
     parser.add_argument("--fuzzynav-envs", default="1,8")
     args = parser.parse_args()
-    seeds = [int(s) for s in args.seeds.split(",")]
+    seeds = [int(s) for s in args.seeds.split(",")] if args.steps else []  # --steps 0: fuzzynav only
     default_threads = torch.get_num_threads()
 
     runs: dict[str, list[tuple[float, float]]] = {}
@@ -192,6 +192,17 @@ def main() -> None:
 
     baseline = next((v for k, v in runs.items() if k.startswith("SB3") and f"{default_threads} thread" in k), None)
     base_speed = statistics.mean(s for s, _ in baseline) if baseline else None
+    if runs:
+        print_pendulum_table(runs, args, base_speed)
+    rows = fuzzynav_speed(args.fuzzynav_steps, [int(n) for n in args.fuzzynav_envs.split(",")]) if args.fuzzynav_steps else []
+    if rows:
+        print("\n| training run | env-steps/s |")
+        print("|---|---:|")
+        for name, speed in rows:
+            print(f"| {name} | {speed:.0f} |")
+
+
+def print_pendulum_table(runs, args, base_speed) -> None:
     print(f"\nPendulum-v1, {args.steps} steps, 400-300, batch 256, seeds {args.seeds}; torch {torch.__version__}")
     print("| agent | env-steps/s (mean, min-max) | vs SB3 default | final return (10 episodes), mean +- sd |")
     print("|---|---:|---:|---:|")
@@ -203,12 +214,6 @@ def main() -> None:
             f"| {name} | {statistics.mean(speeds):.1f} ({min(speeds):.1f}-{max(speeds):.1f}) | {ratio} | "
             f"{statistics.mean(returns):.0f} +- {sd:.0f} |"
         )
-    rows = fuzzynav_speed(args.fuzzynav_steps, [int(n) for n in args.fuzzynav_envs.split(",")]) if args.fuzzynav_steps else []
-    if rows:
-        print("\n| training run | env-steps/s |")
-        print("|---|---:|")
-        for name, speed in rows:
-            print(f"| {name} | {speed:.0f} |")
 
 
 if __name__ == "__main__":

@@ -227,3 +227,16 @@ def test_end_to_end_on_fuzzynav(tmp_path):
     report = json.loads((run / "evaluation.json").read_text())["maps"]
     assert report["simple"]["tasks"] == report["complex"]["tasks"] == 6
     assert (run / "trajectories-simple.png").exists() and (run / "training.png").exists()
+
+
+def test_resume_with_another_rulebook_keeps_that_one(trained, tmp_path, capsys):
+    import shutil
+
+    run = tmp_path / "switch"
+    shutil.copytree(trained, run)
+    other = tmp_path / "other.yaml"
+    other.write_text("# another reward, another format\n")
+    done = in_process(capsys, "train", "--resume", run, "--rulebook", other, "--episodes", 1, "--no-progress", check=0)
+    assert "differs from the rulebook" in done.stderr
+    assert sorted(p.name for p in run.glob("rulebook.*")) == ["rulebook.sha256", "rulebook.yaml"]
+    in_process(capsys, "train", "--resume", run, "--episodes", 1, "--no-progress", check=0)  # hash matches now
