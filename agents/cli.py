@@ -31,7 +31,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="fuzzynav", description="Train and evaluate DDPG navigation agents.")
     commands = parser.add_subparsers(dest="command", required=True)
 
-    train = commands.add_parser("train", help="train a DDPG agent", description="Train a DDPG agent.")
+    train = commands.add_parser(
+        "train",
+        help="train a DDPG agent",
+        description="Train a DDPG agent.",
+        epilog=_config_keys(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     _env_options(train)
     budget = train.add_argument_group("budget (with --resume: this many more)")
     budget.add_argument("--episodes", type=int, help="stop after N episodes")
@@ -63,6 +69,20 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--threads", type=int, default=1, help="torch intra-op threads (default 1)")
     evaluate.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
+
+
+def _config_keys() -> str:
+    import dataclasses
+
+    fields = [f"{f.name}={getattr(Config(), f.name)!r}" for f in dataclasses.fields(Config)]
+    lines, line = [], " "
+    for item in fields:
+        if len(line) + len(item) > 96:
+            lines.append(line)
+            line = " "
+        line += " " + item
+    lines.append(line)
+    return "config keys for --set and --config (defaults of the 'default' preset; agents/config.py\nexplains each):\n" + "\n".join(lines)
 
 
 def _env_options(parser: argparse.ArgumentParser) -> None:
