@@ -276,27 +276,28 @@ class _Builder:
 
     def _binary(self, op):
         p = self.plan
+        if op == "max":
+            return "np.maximum"
         if op == "and":
             return "np.minimum" if p.and_ == "min" else "np.multiply"
         return "np.maximum" if p.or_ == "max" else "probor"
 
     def _unit_strengths(self, out: FuzzyOutputPlan, target: str):
-        """Rows ``target[u]``: each unit's strength (weighted firing, aggregated per term)."""
+        """Rows ``target[u]``: each unit's strength (weighted firing, aggregated per unit)."""
         p, w = self.plan, self.w
         units = self.units[out.index]
-        roots = [p.rules[r].root for members in units.members for r in members]
-        weights = [p.rules[r].weight for members in units.members for r in members]
+        roots = [root for members in units.members for root, _ in members]
+        weights = [wt for members in units.members for _, wt in members]
         starts = np.cumsum([0] + [len(m) for m in units.members[:-1]])
         merge = len(roots) != len(units.members)
         combine = "np.add" if (p.system == "sugeno" or p.aggregation == "sum") else "np.maximum"
+        src = _rows_ref("W", roots, w)
         if not merge:
-            src = _rows_ref("W", roots, w)
             if any(x != 1.0 for x in weights):
                 w.emit(f"np.multiply({src}, {w.const(np.array(weights).reshape(-1, 1))}, out={target})")
             else:
                 w.emit(f"{target}[...] = {src}")
             return
-        src = _rows_ref("W", roots, w)
         if any(x != 1.0 for x in weights):
             w.emit(f"F = {src} * {w.const(np.array(weights).reshape(-1, 1))}")
             src = "F"
@@ -471,6 +472,8 @@ class _Builder:
             c = [f"w{i}" for i in node.children]
             if node.op == "not":
                 e = f"1.0 - {c[0]}"
+            elif node.op == "max":
+                e = f"({c[0]} if {c[0]} > {c[1]} else {c[1]})"
             elif node.op == "and":
                 e = f"({c[0]} if {c[0]} < {c[1]} else {c[1]})" if p.and_ == "min" else f"{c[0]} * {c[1]}"
             else:
@@ -518,10 +521,7 @@ class _Builder:
         units = self.units[out.index]
         names = []
         for u, members in enumerate(units.members):
-            parts = []
-            for r in members:
-                rule = p.rules[r]
-                parts.append(f"w{rule.root}" if rule.weight == 1.0 else f"{_num(rule.weight)} * w{rule.root}")
+            parts = [f"w{root}" if wt == 1.0 else f"{_num(wt)} * w{root}" for root, wt in members]
             name = f"s{out.index}_{u}"
             if len(parts) == 1:
                 e = parts[0]

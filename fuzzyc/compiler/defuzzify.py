@@ -35,21 +35,15 @@ def matlab_grid(lo: float, hi: float, n: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Units:
-    """What the output aggregates: ``members[u]`` lists the rule indices merged in unit ``u``,
-    ``term[u]`` its output term."""
+    """What an output aggregates: unit ``u`` is term ``term[u]`` with strength
+    ``agg(weight * firing)`` over ``members[u]``, a tuple of (antecedent root id, weight)."""
 
     term: tuple[int, ...]
-    members: tuple[tuple[int, ...], ...]
+    members: tuple[tuple[tuple[int, float], ...], ...]
 
 
 def output_units(plan: Plan, out: FuzzyOutputPlan) -> Units:
-    if plan.reducible or plan.system == "sugeno":
-        by_term: dict[int, list[int]] = {}
-        for r, t in out.rules:
-            by_term.setdefault(t, []).append(r)
-        terms = sorted(by_term)
-        return Units(tuple(terms), tuple(tuple(by_term[t]) for t in terms))
-    return Units(tuple(t for _, t in out.rules), tuple((r,) for r, _ in out.rules))
+    return Units(tuple(t for t, _ in out.units), tuple(entries for _, entries in out.units))
 
 
 @dataclass(frozen=True)

@@ -116,8 +116,8 @@ class Kernel:
         """Raise for NaN (non-nan policies) and out-of-range (error policy); return the mask of
         rows to blank under the nan policy, or None."""
         if self._strict_inputs:
-            rows = X[list(self._strict_inputs)]
-            if np.isnan(np.add.reduce(rows, axis=None)):
+            rows = X if len(self._strict_inputs) == self._n else X[list(self._strict_inputs)]
+            if np.isnan(np.min(rows)):  # one pass; NaN propagates through min
                 for k in self._strict_inputs:
                     bad = np.isnan(X[k])
                     if bad.any():
@@ -137,10 +137,12 @@ class Kernel:
 
     def _prepare(self, X) -> np.ndarray:
         """Contiguous [n, B] inputs after clipping (NaN under the nan policy read as lo)."""
-        if self._any_clip:
-            Xc = np.clip(X, self._clip_lo, self._clip_hi)
-        else:
-            Xc = np.array(X, dtype=float, order="C")
+        Xc = np.empty(X.shape)
+        for k, bounds in enumerate(self._scalar_bounds):
+            if bounds is None:
+                Xc[k] = X[k]
+            else:
+                np.clip(X[k], bounds[0], bounds[1], out=Xc[k])
         for k in self._nan_inputs:
             np.copyto(Xc[k], self._lo[k, 0], where=np.isnan(Xc[k]))
         return Xc

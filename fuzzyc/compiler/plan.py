@@ -61,14 +61,14 @@ class Atom:
 class Node:
     """``op`` over ``children``: ids of atoms (0..n_atoms-1) or of earlier nodes."""
 
-    op: str  # "and" | "or" | "not"
+    op: str  # "and" | "or" | "not" | "max" (the aggregation's max, from merged rules)
     children: tuple[int, ...]
 
 
 @dataclass(frozen=True)
 class RulePlan:
     index: int
-    root: int  # an atom or node id
+    root: int | None  # an atom or node id; None where the kernel only needs merged rules
     weight: float
     consequents: tuple[tuple[int, int], ...]  # (output index, term index)
     text: str
@@ -89,6 +89,9 @@ class FuzzyOutputPlan:
     terms: tuple[TermPlan, ...]
     no_fire: float
     rules: tuple[tuple[int, int], ...]  # (rule index, term index), grouped by term
+    units: tuple[tuple[int, tuple[tuple[int, float], ...]], ...] = ()
+    """What the kernel aggregates: (term, ((root, weight), ...)) per unit. With max aggregation a
+    unit is a term and its roots are the term's rules after merging; otherwise see ``reducible``."""
 
     @property
     def lo(self) -> float:
@@ -287,108 +290,74 @@ def _topological_outputs(rulebook: Rulebook) -> tuple[int, ...]:
     return tuple(order)
 
 
+def _key(item):
+    """A deterministic order for antecedent items (atom ids and canonical subtrees)."""
+    if isinstance(item, int):
+        return (0, item, ())
+    return (1, item[0], tuple(_key(k) for k in item[1]))
+
+
+def _canonical(t):
+    """A lowered tree as hashable data: an atom id, or (op, sorted children)."""
+    if t[0] == "atom":
+        return t[1]
+    kids = [_canonical(c) for c in t[1]]
+    if t[0] == "not":
+        return ("not", tuple(kids))
+    return (t[0], tuple(sorted(kids, key=_key)))
+
+
+def _conjunction(tree) -> tuple:
+    return tree[1] if isinstance(tree, tuple) and tree[0] == "and" else (tree,)
+
+
+MAX_MERGE = 1000
+
+
+def _merge_rules(conjs: list[tuple]) -> list[tuple]:
+    """Rules of one term (equal weights) as conjunctions, merged under the term's max:
+    ``max(min(C, x), min(C, y)) = min(C, max(x, y))`` (also for prod, on degrees >= 0), and a
+    rule implied by another (a superset of its items) is dropped, since it never fires higher."""
+    conjs = list(dict.fromkeys(tuple(sorted(c, key=_key)) for c in conjs))
+    if len(conjs) > MAX_MERGE:
+        return conjs
+
+    def absorb(cs):
+        sets = [set(c) for c in cs]
+        return [c for i, c in enumerate(cs) if not any(j != i and sets[j] < sets[i] for j in range(len(cs)))]
+
+    conjs = absorb(conjs)
+    while True:
+        buckets: dict[tuple, list] = {}
+        for c in conjs:
+            for x in c:
+                buckets.setdefault(tuple(i for i in c if i != x), []).append(x)
+        best = None
+        for rest, xs in buckets.items():
+            if len(xs) >= 2 and (best is None or len(xs) > len(best[1])):
+                best = (rest, xs)
+        if best is None:
+            return conjs
+        rest, xs = best
+        gone = {tuple(sorted(rest + (x,), key=_key)) for x in xs}
+        members = []
+        for x in xs:
+            members.extend(x[1] if isinstance(x, tuple) and x[0] == "max" else (x,))
+        item = ("max", tuple(sorted(dict.fromkeys(members), key=_key)))
+        conjs = [c for c in conjs if c not in gone] + [tuple(sorted(rest + (item,), key=_key))]
+        conjs = absorb(conjs)
+
+
 def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES) -> Plan:
     """Number everything once; raise PlanError for what cannot be compiled."""
     ops = rulebook.operators
     b = _Builder(rulebook)
     out_index = {o.name: i for i, o in enumerate(rulebook.outputs)}
-
-    # Antecedent trees, then shared binary nodes.
     rule_models = rulebook.expanded_rules()
-    trees = [b.tree(r.antecedent) for r in rule_models]
-    n_atoms = len(b.atoms)
-    nodes: list[tuple[str, list[int]]] = []
-    node_ids: dict = {}
 
-    def new_id():
-        nodes.append(None)  # filled below
-        return n_atoms + len(nodes) - 1
-
-    # Post-order: children first, collecting n-ary nodes per op for pair sharing.
-    def lower(t) -> int | list:
-        if t[0] == "atom":
-            return t[1]
-        kids = [lower(c) for c in t[1]]
-        return (t[0], kids)
-
-    lowered = [lower(t) for t in trees]
-    # Create nodes bottom-up; an n-ary node is kept as a mutable list until shared.
-    pending: dict[int, tuple[str, list[int]]] = {}
-
-    def materialise(t) -> int:
-        if isinstance(t, int):
-            return t
-        op, kids = t
-        kid_ids = [materialise(k) for k in kids]
-        if op == "not":
-            key = ("not", kid_ids[0])
-            if key not in node_ids:
-                node_ids[key] = new_id()
-                pending[node_ids[key]] = ("not", kid_ids)
-            return node_ids[key]
-        key = (op, tuple(sorted(kid_ids)))
-        if key not in node_ids:
-            node_ids[key] = new_id()
-            pending[node_ids[key]] = (op, sorted(kid_ids))
-        return node_ids[key]
-
-    roots = [materialise(t) for t in lowered]
-    # Share pairs per op among n-ary nodes (and/or), then split what remains.
-    pair_ids: dict = {}
-    for op in ("and", "or"):
-        group = [kids for nid, (o, kids) in pending.items() if o == op and len(kids) > 2]
-        _share_pairs(group, op, new_id, pair_ids)
-    for (op, a, c), nid in pair_ids.items():
-        pending[nid] = (op, [a, c])
-    # Pair nodes may coincide with existing binary nodes: keep both (harmless, rare).
-    final_nodes = []
-    for k in range(len(nodes)):
-        op, kids = pending[n_atoms + k]
-        final_nodes.append(Node(op, tuple(kids)))
-
-    # Levels: atoms are level 0; a node is one above its highest child.
-    levels: dict[int, int] = {}
-
-    def level(i: int) -> int:
-        if i < n_atoms:
-            return 0
-        if i not in levels:
-            levels[i] = 1 + max(level(c) for c in final_nodes[i - n_atoms].children)
-        return levels[i]
-
-    levels = [level(n_atoms + k) for k in range(len(final_nodes))]
-    # Shared pair nodes were numbered after the nodes that use them: renumber by level.
-    # Within a level, one op at a time and rule roots grouped by their consequent, so each
-    # (level, op) is one stacked op and a term's rules are adjacent rows for a reduceat.
-    root_key = {}
-    for r, root in zip(rule_models, roots):
-        if root >= n_atoms and r.consequents:
-            c = r.consequents[0]
-            out = rulebook.output(c.variable)
-            terms = [t.name for t in getattr(out, "terms", ())]
-            key = (out_index.get(c.variable, -1), terms.index(c.term) if c.term in terms else -1)
-            root_key.setdefault(root - n_atoms, key)
-    op_rank = {"not": 0, "and": 1, "or": 2}
-    order = sorted(
-        range(len(final_nodes)),
-        key=lambda k: (levels[k], op_rank[final_nodes[k].op], root_key.get(k, (-1, -1)), k),
-    )
-    renumber = {n_atoms + old: n_atoms + new for new, old in enumerate(order)}
-
-    def rn(i):
-        return renumber.get(i, i)
-
-    final_nodes = [Node(final_nodes[old].op, tuple(rn(c) for c in final_nodes[old].children)) for old in order]
-    levels = [levels[old] for old in order]
-    roots = [rn(r) for r in roots]
-
-    # Inputs and outputs.
-    inputs = tuple(
-        InputPlan(i, v.name, v.signal_name, (float(v.range[0]), float(v.range[1])), v.out_of_range)
-        for i, v in enumerate(rulebook.inputs)
-    )
-    rules = []
-    for i, (r, root) in enumerate(zip(rule_models, roots)):
+    # Consequents first: they decide how rules are grouped.
+    consequents = []
+    for i, r in enumerate(rule_models):
         cons = []
         for c in r.consequents:
             if c.variable not in out_index:
@@ -400,8 +369,116 @@ def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES) -> Plan:
             if t is None:
                 raise PlanError(f"output '{o.name}' has no term '{c.term}'")
             cons.append((out_index[c.variable], t))
+        consequents.append(tuple(cons))
+
+    trees = [_canonical(b.tree(r.antecedent)) for r in rule_models]
+    n_atoms = len(b.atoms)
+    weights = [float(r.weight) for r in rule_models]
+    mamdani = rulebook.system == "mamdani"
+    merge = mamdani and ops.aggregation == "max"
+    by_term = mamdani and ops.aggregation == "max" or (ops.aggregation == "sum" and ops.implication == "prod") or not mamdani
+
+    # Units per fuzzy output, as trees: what the kernel aggregates.
+    unit_trees: dict[int, list[tuple[int, list[tuple[object, float]]]]] = {}
+    for j, o in enumerate(rulebook.outputs):
+        if not isinstance(o, FuzzyOutput):
+            continue
+        pairs = [(r, t) for r in range(len(rule_models)) for (oo, t) in consequents[r] if oo == j]
+        units = []
+        if by_term:
+            for t in sorted({t for _, t in pairs}):
+                members = [r for r, tt in pairs if tt == t]
+                entries = []
+                if merge:
+                    for w in sorted({weights[r] for r in members}):
+                        group = [_conjunction(trees[r]) for r in members if weights[r] == w]
+                        for conj in _merge_rules(group):
+                            entries.append((("and", conj) if len(conj) > 1 else conj[0], w))
+                else:
+                    entries = [(trees[r], weights[r]) for r in members]
+                units.append((t, entries))
+        else:
+            units = [(t, [(trees[r], weights[r])]) for r, t in sorted(pairs, key=lambda p: (p[1], p[0]))]
+        unit_trees[j] = units
+
+    nodes: list = []
+    node_ids: dict = {}
+    pending: dict[int, tuple[str, list[int]]] = {}
+
+    def new_id():
+        nodes.append(None)
+        return n_atoms + len(nodes) - 1
+
+    def materialise(t) -> int:
+        if isinstance(t, int):
+            return t
+        op, kids = t
+        kid_ids = [materialise(k) for k in kids]
+        if op == "not":
+            key = ("not", kid_ids[0])
+        else:
+            kid_ids = sorted(kid_ids)
+            if len(kid_ids) == 1:
+                return kid_ids[0]
+            key = (op, tuple(kid_ids))
+        if key not in node_ids:
+            node_ids[key] = new_id()
+            pending[node_ids[key]] = (op, list(kid_ids))
+        return node_ids[key]
+
+    rule_roots = [None] * len(rule_models)
+    if not merge:
+        rule_roots = [materialise(t) for t in trees]
+    unit_roots = {j: [(t, [(materialise(tree), w) for tree, w in entries]) for t, entries in units] for j, units in unit_trees.items()}
+
+    pair_ids: dict = {}
+    for op in ("and", "or", "max"):
+        group = [kids for nid, (o, kids) in pending.items() if o == op and len(kids) > 2]
+        _share_pairs(group, op, new_id, pair_ids)
+    for (op, a, c), nid in pair_ids.items():
+        pending[nid] = (op, [a, c])
+    final_nodes = [Node(pending[n_atoms + k][0], tuple(pending[n_atoms + k][1])) for k in range(len(nodes))]
+
+    levels: dict[int, int] = {}
+
+    def level(i: int) -> int:
+        if i < n_atoms:
+            return 0
+        if i not in levels:
+            levels[i] = 1 + max(level(c) for c in final_nodes[i - n_atoms].children)
+        return levels[i]
+
+    levels = [level(n_atoms + k) for k in range(len(final_nodes))]
+    # Renumber by level (shared pair nodes were created after their users); within a level one
+    # op at a time, and unit roots in unit order, so each (level, op) is one stacked op and a
+    # unit's roots are adjacent rows for one reduceat.
+    root_key = {}
+    for j, units in unit_roots.items():
+        for u, (_, entries) in enumerate(units):
+            for root, _ in entries:
+                if root >= n_atoms:
+                    root_key.setdefault(root - n_atoms, (j, u))
+    op_rank = {"not": 0, "and": 1, "or": 2, "max": 3}
+    order = sorted(
+        range(len(final_nodes)),
+        key=lambda k: (levels[k], op_rank[final_nodes[k].op], root_key.get(k, (-1, -1)), k),
+    )
+    renumber = {n_atoms + old: n_atoms + new for new, old in enumerate(order)}
+
+    def rn(i):
+        return None if i is None else renumber.get(i, i)
+
+    final_nodes = [Node(final_nodes[old].op, tuple(rn(c) for c in final_nodes[old].children)) for old in order]
+    levels = [levels[old] for old in order]
+
+    inputs = tuple(
+        InputPlan(i, v.name, v.signal_name, (float(v.range[0]), float(v.range[1])), v.out_of_range)
+        for i, v in enumerate(rulebook.inputs)
+    )
+    rules = []
+    for i, r in enumerate(rule_models):
         line = r.span.line if r.span else None
-        rules.append(RulePlan(i, root, float(r.weight), tuple(cons), _rule_text(r), line))
+        rules.append(RulePlan(i, rn(rule_roots[i]), weights[i], consequents[i], _rule_text(r), line))
 
     outputs = []
     for j, o in enumerate(rulebook.outputs):
@@ -413,8 +490,9 @@ def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES) -> Plan:
                     raise PlanError(f"output '{o.name}' term '{term.name}': {term.membership.type} does not fit a {rulebook.system} system")
                 if isinstance(term.membership, Linear) and len(term.membership.coefficients) != len(inputs):
                     raise PlanError(f"output '{o.name}' term '{term.name}': linear needs {len(inputs)} coefficients, one per input")
+            units = tuple((t, tuple((rn(root), w) for root, w in entries)) for t, entries in unit_roots[j])
             lo, hi = float(o.range[0]), float(o.range[1])
-            outputs.append(FuzzyOutputPlan(j, o.name, (lo, hi), tuple(TermPlan(t.name, t.membership) for t in o.terms), float(o.no_fire_value), tuple(pairs)))
+            outputs.append(FuzzyOutputPlan(j, o.name, (lo, hi), tuple(TermPlan(t.name, t.membership) for t in o.terms), float(o.no_fire_value), tuple(pairs), units))
         else:
             reads = []
             for n in ex.names(o.expression):

@@ -1,0 +1,326 @@
+"""A slow, obviously-correct evaluator: one row at a time, plain loops over rules and samples,
+membership functions transcribed from the toolbox's index assignments. Tests only.
+
+``evaluate(rulebook, {input: value}, defuzz)`` -> {output: value}. ``exact`` integrates the
+aggregated set with a dense midpoint rule (error about 1e-9 of the range for these shapes), so
+compare exact mode against it with a tolerance around 1e-6.
+"""
+
+from __future__ import annotations
+
+import math
+
+from fuzzyc import expression as ex
+from fuzzyc.model import ExpressionOutput, FuzzyOutput
+from fuzzyc.rules import HEDGES, And, Is, Not, Or
+
+EXACT_POINTS = 20_000
+
+
+def _sig(x, a, c):
+    z = -a * (x - c)
+    if z > 700:
+        return 0.0
+    return 1.0 / (1.0 + math.exp(z))
+
+
+def mf(shape, x: float) -> float:
+    t = shape.type
+    p = [float(v) for v in shape.params()]
+    if t == "triangle":
+        a, b, c = p
+        y = 0.0
+        if a != b and a < x < b:
+            y = (x - a) / (b - a)
+        if b != c and b < x < c:
+            y = (c - x) / (c - b)
+        if x == b:
+            y = 1.0
+        return y
+    if t == "trapezoid":
+        a, b, c, d = p
+        y1 = 1.0 if x >= b else 0.0
+        if a != b and a <= x < b:
+            y1 = (x - a) / (b - a)
+        y2 = 1.0 if x <= c else 0.0
+        if c != d and c < x <= d:
+            y2 = (d - x) / (d - c)
+        return min(y1, y2)
+    if t == "gaussian":
+        sigma, c = p
+        return math.exp(-((x - c) ** 2) / (2 * sigma**2)) if math.isfinite(x) else 0.0
+    if t == "gaussian2":
+        s1, c1, s2, c2 = p
+        y1 = math.exp(-((x - c1) ** 2) / (2 * s1**2)) if x <= c1 else 1.0
+        y2 = math.exp(-((x - c2) ** 2) / (2 * s2**2)) if x >= c2 else 1.0
+        return y1 * y2
+    if t == "bell":
+        a, b, c = p
+        return 1.0 / (1.0 + (((x - c) / a) ** 2) ** b)
+    if t == "sigmoid":
+        return 0.5 if p[0] == 0 else _sig(x, *p)
+    if t == "dsigmoid":
+        return abs(mf_sig(x, p[0], p[1]) - mf_sig(x, p[2], p[3]))
+    if t == "psigmoid":
+        return mf_sig(x, p[0], p[1]) * mf_sig(x, p[2], p[3])
+    if t == "s":
+        return _smf(x, *p)
+    if t == "z":
+        return _zmf(x, *p)
+    if t == "pi":
+        return _smf(x, p[0], p[1]) * _zmf(x, p[2], p[3])
+    if t == "singleton":
+        return 1.0 if x == p[0] else 0.0
+    if t == "points":
+        xs, ys = p[0::2], p[1::2]
+        if x <= xs[0]:
+            return ys[0]
+        if x >= xs[-1]:
+            return ys[-1]
+        for i in range(len(xs) - 1):
+            if xs[i] <= x <= xs[i + 1]:
+                if xs[i + 1] == xs[i]:
+                    return ys[i + 1]
+                return ys[i] + (ys[i + 1] - ys[i]) * (x - xs[i]) / (xs[i + 1] - xs[i])
+    raise ValueError(t)
+
+
+def mf_sig(x, a, c):
+    return 0.5 if a == 0 else _sig(x, a, c)
+
+
+def _smf(x, a, b):
+    if a >= b:
+        return 1.0 if x >= (a + b) / 2 else 0.0
+    if x <= a:
+        return 0.0
+    if x <= (a + b) / 2:
+        return 2 * ((x - a) / (b - a)) ** 2
+    if x <= b:
+        return 1 - 2 * ((b - x) / (b - a)) ** 2
+    return 1.0
+
+
+def _zmf(x, a, b):
+    if a >= b:
+        return 1.0 if x <= (a + b) / 2 else 0.0
+    if x <= a:
+        return 1.0
+    if x <= (a + b) / 2:
+        return 1 - 2 * ((x - a) / (b - a)) ** 2
+    if x <= b:
+        return 2 * ((b - x) / (b - a)) ** 2
+    return 0.0
+
+
+def _antecedent(node, rb, values) -> float:
+    ops = rb.operators
+    if isinstance(node, Is):
+        var = rb.input(node.variable)
+        term = next(t for t in var.terms if t.name == node.term)
+        mu = mf(term.membership, values[node.variable])
+        for hedge in node.hedges:
+            mu = mu ** HEDGES[hedge]
+        return 1.0 - mu if node.negated else mu
+    if isinstance(node, Not):
+        return 1.0 - _antecedent(node.item, rb, values)
+    vals = [_antecedent(i, rb, values) for i in node.items]
+    out = vals[0]
+    for v in vals[1:]:
+        if isinstance(node, And):
+            out = min(out, v) if ops.and_ == "min" else out * v
+        else:
+            out = max(out, v) if ops.or_ == "max" else out + v - out * v
+    return out
+
+
+def firing(rb, values) -> list[float]:
+    """Each rule's firing strength (times its weight), in ``expanded_rules()`` order."""
+    return [r.weight * _antecedent(r.antecedent, rb, values) for r in rb.expanded_rules()]
+
+
+def _apply_policy(rb, row):
+    values, blank = {}, False
+    for var in rb.inputs:
+        x = float(row[var.name])
+        lo, hi = var.range
+        if math.isnan(x) and var.out_of_range != "nan":
+            raise ValueError(f"input {var.name} is NaN")
+        if var.out_of_range == "error" and not (lo <= x <= hi):
+            raise ValueError(f"input {var.name} out of range")
+        if var.out_of_range == "nan" and not (lo <= x <= hi):
+            blank = True
+            x = lo if math.isnan(x) else x
+        if var.out_of_range != "matlab":
+            x = min(max(x, lo), hi)
+        values[var.name] = x
+    return values, blank
+
+
+def _aggregated(rb, out, values, strengths):
+    """mu(y) of the aggregated output set, as a function (loops over rules)."""
+    ops = rb.operators
+    rules = [(w, r) for w, r in zip(strengths, rb.expanded_rules())]
+
+    def mu(y):
+        acc = 0.0
+        for w, r in rules:
+            for c in r.consequents:
+                if c.variable != out.name:
+                    continue
+                term = next(t for t in out.terms if t.name == c.term)
+                m = mf(term.membership, y)
+                v = min(w, m) if ops.implication == "min" else w * m
+                if ops.aggregation == "max":
+                    acc = max(acc, v)
+                elif ops.aggregation == "sum":
+                    acc = acc + v
+                else:
+                    acc = acc + v - acc * v
+        return acc
+
+    return mu
+
+
+def _matlab_defuzz(xs, ms, method, no_fire):
+    total = sum(ms)
+    if method == "centroid":
+        return sum(x * m for x, m in zip(xs, ms)) / total if total > 0 else no_fire
+    if method == "bisector":
+        if total <= 0:
+            return no_fire
+        run = 0.0
+        for x, m in zip(xs, ms):
+            run += m
+            if run >= total / 2:
+                return x
+    top = max(ms)
+    if top <= 0:
+        return no_fire
+    at = [x for x, m in zip(xs, ms) if m == top]
+    if method == "mom":
+        return sum(at) / len(at)
+    if method == "som":
+        best = at[0]
+        for x in at:
+            if abs(x) < abs(best):
+                best = x
+        return best
+    if method == "lom":
+        best = at[0]
+        for x in at:
+            if abs(x) > abs(best):
+                best = x
+        return best
+    raise ValueError(method)
+
+
+def _grid(lo, hi, n):
+    return [lo + (k * (hi - lo)) / (n - 1) for k in range(n - 1)] + [hi]
+
+
+def _nearest_singletons(rb, out, xs):
+    return {t.name: min(range(len(xs)), key=lambda k: abs(xs[k] - t.membership.x)) for t in out.terms if t.membership.type == "singleton"}
+
+
+def evaluate(rb, row: dict, defuzz: str = "matlab", samples: int = 101) -> dict:
+    values, blank = _apply_policy(rb, row)
+    strengths = firing(rb, values)
+    results: dict = {}
+    for out in rb.outputs:
+        if not isinstance(out, FuzzyOutput):
+            continue
+        fired = [(w, r) for w, r in zip(strengths, rb.expanded_rules()) if any(c.variable == out.name for c in r.consequents)]
+        if rb.system == "sugeno":
+            num = den = 0.0
+            for w, r in fired:
+                for c in r.consequents:
+                    if c.variable != out.name:
+                        continue
+                    shape = next(t for t in out.terms if t.name == c.term).membership
+                    if shape.type == "constant":
+                        z = shape.value
+                    else:
+                        z = shape.constant + sum(k * values[v.name] for k, v in zip(shape.coefficients, rb.inputs))
+                    num += w * z
+                    den += w
+            if den == 0:
+                results[out.name] = out.no_fire_value
+            else:
+                results[out.name] = num if rb.operators.defuzzifier == "wtsum" else num / den
+            continue
+        mu = _aggregated(rb, out, values, strengths)
+        lo, hi = out.range
+        if defuzz == "matlab":
+            xs = _grid(lo, hi, samples)
+            spikes = _nearest_singletons(rb, out, xs)
+            if spikes:
+                ms = [_mu_with_spikes(rb, out, strengths, k, x, spikes) for k, x in enumerate(xs)]
+            else:
+                ms = [mu(x) for x in xs]
+            results[out.name] = _matlab_defuzz(xs, ms, rb.operators.defuzzifier, out.no_fire_value)
+        else:
+            h = (hi - lo) / EXACT_POINTS
+            xs = [lo + (k + 0.5) * h for k in range(EXACT_POINTS)]
+            ms = [mu(x) for x in xs]
+            method = rb.operators.defuzzifier
+            if method != "centroid":
+                raise NotImplementedError("the reference integrates centroids only")
+            total = sum(ms)
+            results[out.name] = sum(x * m for x, m in zip(xs, ms)) / total if total > 0 else out.no_fire_value
+    for out in rb.outputs:
+        if isinstance(out, ExpressionOutput):
+            results[out.name] = None
+    pending = [o for o in rb.outputs if isinstance(o, ExpressionOutput)]
+    while pending:
+        for o in list(pending):
+            deps = [n.name for n in ex.names(o.expression) if rb.input(n.name) is None]
+            if all(results.get(d) is not None for d in deps):
+                results[o.name] = _expr(o.expression, values, results)
+                pending.remove(o)
+    if blank:
+        results = {k: math.nan for k in results}
+    return {o.name: results[o.name] for o in rb.outputs}
+
+
+def _mu_with_spikes(rb, out, strengths, k, x, spikes):
+    ops = rb.operators
+    acc = 0.0
+    for w, r in zip(strengths, rb.expanded_rules()):
+        for c in r.consequents:
+            if c.variable != out.name:
+                continue
+            term = next(t for t in out.terms if t.name == c.term)
+            m = (1.0 if spikes[term.name] == k else 0.0) if term.name in spikes else mf(term.membership, x)
+            v = min(w, m) if ops.implication == "min" else w * m
+            acc = max(acc, v) if ops.aggregation == "max" else acc + v if ops.aggregation == "sum" else acc + v - acc * v
+    return acc
+
+
+def _expr(e, values, results):
+    if isinstance(e, ex.Number):
+        return e.value
+    if isinstance(e, ex.Name):
+        return values[e.name] if e.name in values else results[e.name]
+    if isinstance(e, ex.Negate):
+        return -_expr(e.operand, values, results)
+    if isinstance(e, ex.Binary):
+        a, b = _expr(e.left, values, results), _expr(e.right, values, results)
+        if e.op == "+":
+            return a + b
+        if e.op == "-":
+            return a - b
+        if e.op == "*":
+            return a * b
+        if e.op == "/":
+            return a / b if b else (math.copysign(math.inf, a) if a else math.nan)
+        return a**b
+    args = [_expr(a, values, results) for a in e.args]
+    f = e.function
+    if f == "min":
+        return min(args)
+    if f == "max":
+        return max(args)
+    if f == "clip":
+        return min(max(args[0], args[1]), args[2])
+    return {"abs": abs, "sqrt": math.sqrt, "exp": math.exp, "log": math.log, "tanh": math.tanh}[f](args[0])
