@@ -105,6 +105,9 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as error:
         print(f"fuzzynav: error: {error.strerror or error}: {error.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_ERROR
+    except KeyboardInterrupt:  # outside the training loop (which saves first): nothing to keep
+        print("\nfuzzynav: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 # --- train ------------------------------------------------------------------------------------

@@ -230,3 +230,17 @@ def test_our_adam_is_torch_fused_adam_bitwise():
     restored = Adam([torch.nn.Parameter(p.detach().clone()) for p in ours], lr=1e-3)
     restored.load_state_dict(a.state_dict())
     assert all(torch.equal(x, y) for x, y in zip(restored.exp_avg_sq, a.exp_avg_sq))
+
+
+def test_progress_line_shows_episode_reward_success_rate_speed_and_eta():
+    import io
+
+    from agents.progress import Progress
+
+    stream = io.StringIO()
+    progress = Progress(10, None, stream=stream, min_interval=0.0, log_every=0.0)
+    progress.begin(0, 0)
+    progress.update(5, 1000, -12.5, 0.4, force=True)
+    line = stream.getvalue().strip()
+    assert "episode 5/10" in line and "mean reward -12.500" in line and "success 40.0%" in line
+    assert "steps/s" in line and "ETA" in line and "50.0%" in line
