@@ -65,6 +65,7 @@ CAPABILITIES = Capabilities(
 TOKEN = re.compile(r"\(\*.*?\*\)|//[^\n]*|\s+|(?P<open>\(\*)|(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)"
                    r"|(?P<sym>:=|\.\.|[:;(),+-])|(?P<name>[A-Za-z_]\w*)|(?P<bad>.)", re.S)
 COMMENT = re.compile(r"\(\*.*?\*\)|//[^\n]*", re.S)
+BLOCKS = ("VAR_INPUT", "VAR_OUTPUT", "FUZZIFY", "DEFUZZIFY", "RULEBLOCK")
 KEYWORDS = re.compile(r"\b(IF|THEN|IS|AND|OR|NOT)\b", re.I)
 WITH = re.compile(r"\bWITH\b(\s+\S+)\s*$", re.I)
 
@@ -118,10 +119,12 @@ class Tokens:
         return False
 
     def skip_statement(self):
-        """After an error: on to the next ';' or block end, so the rest is still read."""
+        """After an error: on to the next ';' or block end, so the rest is still read.
+        Always moves on unless at a block end, so no caller can loop in place."""
+        start = self.pos
         while self.peek()[0] != "end" and self.word() != ";" and not self.word().startswith("END_"):
             self.next()
-        if self.word() == ";":
+        if self.word() == ";" or (self.pos == start and self.peek()[0] != "end" and not self.word().startswith("END_")):
             self.next()
 
 
@@ -169,6 +172,9 @@ def read_fcl(text: str, path: str | None = None):
 def _vars(tokens: Tokens, state):
     kind = tokens.next()[1].upper()
     while tokens.word() != "END_VAR":
+        if tokens.word().startswith("END_") or tokens.word() in BLOCKS or tokens.peek()[0] == "end":
+            tokens.fail("expected END_VAR")
+            return
         if tokens.peek()[0] != "name":
             tokens.fail("expected a variable declaration 'name : REAL;' or END_VAR")
             if tokens.peek()[0] == "end":
@@ -223,7 +229,7 @@ def _fuzzify(tokens: Tokens, state):
     block = {"name": name, "terms": [], "range": None, "method": None, "default": None, "opener": opener}
     while tokens.word() != closer:
         word, token = tokens.word(), tokens.peek()
-        if token[0] == "end" or word.startswith("END_") or word in ("FUZZIFY", "DEFUZZIFY", "RULEBLOCK"):
+        if token[0] == "end" or word.startswith("END_") or word in BLOCKS:
             tokens.fail(f"expected {closer}", hint=f"the {kind} block of '{name[1]}' opened at line {opener[2]} is not closed")
             break
         ok = True
@@ -347,7 +353,7 @@ def _ruleblock(tokens: Tokens, state):
     fields = {"AND": ("and_", AND), "OR": ("or_", OR), "ACT": ("implication", AND), "ACCU": ("aggregation", ACCU)}
     while tokens.word() != "END_RULEBLOCK":
         word, token = tokens.word(), tokens.peek()
-        if token[0] == "end" or word in ("FUZZIFY", "DEFUZZIFY", "RULEBLOCK", "END_FUNCTION_BLOCK"):
+        if token[0] == "end" or word in BLOCKS or word.startswith("END_"):
             tokens.fail("expected END_RULEBLOCK", hint=f"the RULEBLOCK opened at line {opener[2]} is not closed")
             return
         if word in fields:
