@@ -11,7 +11,9 @@ import numpy as np
 
 from sim.grid import OccupancyGrid
 from sim.lidar import Lidar, LidarConfig
-from sim.robot import RobotConfig, body_hits, command, move
+from sim.robot import RobotConfig, body_hits, command, command_one, move, move_one
+
+_TWO_PI = 2.0 * np.pi
 
 TASKS = ("avoid", "goal")
 
@@ -96,16 +98,22 @@ class NavCore:
         tries = 16
         for _ in range(1000):
             cand = np.stack([self._candidates(ids[j], tries) for j in pending])  # [p, tries, 3]
-            flat = cand.reshape(-1, 3)
-            r = self.lidar.ranges(flat)
-            ok = r.min(1) >= self.robot.start_clearance
-            if self.robot.body_radius > 0:
-                ok &= ~body_hits(self.grid, flat[:, :2], self.robot.body_radius)
-            ok = ok.reshape(len(pending), tries)
-            found = ok.any(1)
-            first = ok.argmax(1)
-            pose[pending[found]] = cand[found, first[found]]
-            ranges[pending[found]] = r.reshape(len(pending), tries, -1)[found, first[found]]
+            # The first candidate that passes wins; scan candidate c only for robots still
+            # looking (most pass at once), which picks what scanning all of them would.
+            found = np.zeros(len(pending), dtype=bool)
+            for c in range(tries):
+                looking = np.flatnonzero(~found)
+                if looking.size == 0:
+                    break
+                sub = cand[looking, c]
+                r = self.lidar.ranges(sub)
+                ok = r.min(1) >= self.robot.start_clearance
+                if self.robot.body_radius > 0:
+                    ok &= ~body_hits(self.grid, sub[:, :2], self.robot.body_radius)
+                won = looking[ok]
+                pose[pending[won]] = sub[ok]
+                ranges[pending[won]] = r[ok]
+                found[won] = True
             pending = pending[~found]
             if pending.size == 0:
                 return pose, ranges
@@ -171,6 +179,75 @@ class NavCore:
         if self.max_episode_steps is not None and self.task == "avoid":
             self.success[ids] = ~collision & (self.steps[ids] >= self.max_episode_steps)
 
+    def step_one(self, a0: float, a1: float) -> dict[str, float]:
+        """:meth:`step` for a core of one robot, on Python floats: the same arithmetic in the
+        same order (so the same floats, which tests check), without numpy's per-call overhead
+        that dominates at N = 1. Updates the state arrays and returns the signals as floats."""
+        cfg = self.robot
+        v, w = command_one(a0, a1, cfg)
+        x, y, th = self.pose[0].tolist()
+        x, y, th = move_one(x, y, th, v, w, cfg.dt)
+        pose = self.pose[0]
+        pose[0], pose[1], pose[2] = x, y, th
+        path_length = float(self.path_length[0]) + v * cfg.dt
+        self.path_length[0] = path_length
+        steps = int(self.steps[0]) + 1
+        self.steps[0] = steps
+        cursor = int(self._cursor[0])
+        if cursor >= _NOISE_BLOCK:
+            self._noise[0] = self.rngs[0].standard_normal(self._noise.shape[1:])
+            cursor = 0
+        self._cursor[0] = cursor + 1
+        lidar = self.lidar
+        readings = lidar.add_noise_one(lidar.ranges_one(x, y, float(np.cos(th)), float(np.sin(th))),
+                                       self._noise[0, cursor].tolist())
+        self.readings[0] = readings
+        x0, x1, y0, y1 = self.grid.bounds
+        collision = min(readings) <= cfg.collision_range or not (x0 <= x < x1 and y0 <= y < y1)
+        if cfg.body_radius > 0 and not collision:
+            collision = bool(body_hits(self.grid, self.pose[:1, :2], cfg.body_radius)[0])
+        self.collision[0] = collision
+        sig = {"linear_speed": v, "angular_speed": w, "obstacle_distance": min(readings),
+               "front_distance": readings[self.front_beam], "goal_distance": 0.0, "goal_bearing": 0.0,
+               "progress": 0.0, "collision": 1.0 if collision else 0.0, "elapsed_time": steps * cfg.dt,
+               "path_length": path_length}
+        if self.task == "goal":
+            gx, gy = self.goal[0].tolist()
+            dx, dy = gx - x, gy - y
+            dist = float(np.sqrt(dx * dx + dy * dy))
+            b = float(np.arctan2(dy, dx)) - th
+            if b > np.pi:
+                b = b - _TWO_PI
+            elif b <= -np.pi:
+                b = b + _TWO_PI
+            sig["progress"] = float(self.signals["goal_distance"][0]) - dist
+            sig["goal_distance"], sig["goal_bearing"] = dist, b
+            success = not collision and dist <= self.goal_tolerance
+        else:
+            success = (not collision and self.max_episode_steps is not None
+                       and steps >= self.max_episode_steps)
+        self.success[0] = success
+        for name, value in sig.items():
+            self.signals[name][0] = value
+        return sig
+
+    def observation_one(self) -> np.ndarray:
+        """:meth:`observation` of robot 0, [observation_size] float32, from Python floats."""
+        r_max = self.lidar.config.max_range
+        scan = [2.0 * r / r_max - 1.0 for r in self.readings[0].tolist()]
+        if self.task == "goal":
+            d = float(self.signals["goal_distance"][0])
+            d = r_max if d > r_max else d
+            scan += [2.0 * d / r_max - 1.0, float(self.signals["goal_bearing"][0]) / np.pi]
+        return np.array(scan, dtype=np.float32)
+
+    def done_one(self) -> tuple[bool, bool]:
+        """(terminated, truncated) of robot 0 as bools."""
+        term = bool(self.collision[0]) or (self.task == "goal" and bool(self.success[0]))
+        trunc = (not term and self.max_episode_steps is not None
+                 and int(self.steps[0]) >= self.max_episode_steps)
+        return term, trunc
+
     def _update_signals(self, ids, v, w, collision):
         s = self.signals
         s["linear_speed"][ids] = v
@@ -184,9 +261,10 @@ class NavCore:
         if self.task == "goal":
             pose = self.pose[ids]
             delta = self.goal[ids] - pose[:, :2]
-            s["goal_distance"][ids] = np.hypot(delta[:, 0], delta[:, 1])
-            bearing = np.arctan2(delta[:, 1], delta[:, 0]) - pose[:, 2]
-            s["goal_bearing"][ids] = np.arctan2(np.sin(bearing), np.cos(bearing))
+            dx, dy = delta[:, 0], delta[:, 1]
+            s["goal_distance"][ids] = np.sqrt(dx * dx + dy * dy)
+            b = np.arctan2(dy, dx) - pose[:, 2]
+            s["goal_bearing"][ids] = np.where(b > np.pi, b - _TWO_PI, np.where(b <= -np.pi, b + _TWO_PI, b))
 
     # ---- episode status and views ----------------------------------------------------------------
     def terminated(self) -> np.ndarray:

@@ -127,21 +127,27 @@ class NavEnv(gym.Env):
 
     def step(self, action):
         core = self.core
-        core.step(np.asarray(action, dtype=np.float64).reshape(1, 2), self._ids)
-        reward = float(self.reward_function(core.signals)[0])
+        a0, a1 = np.asarray(action, dtype=np.float64).reshape(2).tolist()
+        signals = core.step_one(a0, a1)  # the batched step's arithmetic on floats: N = 1 is call overhead
+        reward = self.reward_function.one(signals)
         if self.render_mode is not None:
             self._trail.append(core.pose[0, :2].copy())
-        return (core.observation()[0], reward, bool(core.terminated()[0]), bool(core.truncated()[0]), self._info())
+        terminated, truncated = core.done_one()
+        return core.observation_one(), reward, terminated, truncated, self._info(signals)
 
-    def _info(self):
+    def _info(self, signals=None):
         core = self.core
+        if signals is None:
+            signals = {name: float(v[0]) for name, v in core.signals.items()}
+        else:
+            signals = dict(signals)
         return {
             "pose": core.pose[0].copy(),
-            "path_length": float(core.path_length[0]),
-            "elapsed_time": float(core.steps[0] * core.robot.dt),
+            "path_length": signals["path_length"],
+            "elapsed_time": signals["elapsed_time"],
             "collision": bool(core.collision[0]),
             "success": bool(core.success[0]),
-            "signals": {name: float(v[0]) for name, v in core.signals.items()},
+            "signals": signals,
         }
 
     def render(self):

@@ -123,6 +123,31 @@ class OccupancyGrid:
         return box_clearance(self.padded_up)
 
     @cached_property
+    def lidar_frames(self) -> tuple[np.ndarray, np.ndarray]:
+        """Tables for the lidar (:mod:`sim.lidar`), flat int32 in four *frames* of
+        :attr:`padded_up`, each a block of lines x cells (``size`` entries):
+
+        0. lines = rows (y), cells = columns (x): rays going +x;
+        1. the same mirrored in x (cell c is column cols - 1 - c): rays going -x;
+        2. lines = columns (x), cells = rows (y): rays going +y;
+        3. the same mirrored in y: rays going -y.
+
+        Returns ``(next_blocked, clearance)``: at ``frame * size + line * cells + cell``, the
+        index of the first blocked cell at or after ``cell`` in its line (the padded border
+        guarantees one), and :attr:`clearance_up` of that cell.
+        """
+        up, clear = self.padded_up, self.clearance_up
+        blocks, clears = [], []
+        for g, c in ((up, clear), (up[:, ::-1], clear[:, ::-1]), (up.T, clear.T), (up.T[:, ::-1], clear.T[:, ::-1])):
+            idx = np.broadcast_to(np.arange(g.shape[1]), g.shape)
+            blocks.append(np.minimum.accumulate(np.where(g, idx, g.shape[1])[:, ::-1], axis=1)[:, ::-1].ravel())
+            clears.append(c.ravel())
+        out = np.concatenate(blocks).astype(np.int32), np.concatenate(clears).astype(np.int32)
+        for a in out:
+            a.setflags(write=False)
+        return out
+
+    @cached_property
     def free_cells(self) -> np.ndarray:
         """(row, col) indices [n, 2] of free cells, row 0 on top."""
         return np.argwhere(~self.occupied)

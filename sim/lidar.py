@@ -1,10 +1,28 @@
-"""2-D lidar on an occupancy grid: exact cell walk (Amanatides & Woo), batched over all rays.
+"""2-D lidar on an occupancy grid: exact traversal by free runs, batched over all rays.
 
 A beam stops where it first enters a blocked cell, so one-cell walls never let a beam through
-at any angle. All rays (robots x beams) advance together; each loop pass either jumps a ray
-across open space (the clearance field says how far is safe) or walks it through the next
-``chunk`` cell boundaries at once, computed in closed form from its two crossing
-progressions. The loop is bounded by the range in cells.
+at any angle. Each ray is walked along its *major* axis (the one it moves along faster) one
+*line* (row or column of the minor axis) at a time: inside a line it covers a contiguous run of
+cells, from where it enters the line to where it leaves it, and a per-map table of free-run
+lengths (:attr:`sim.grid.OccupancyGrid.free_runs`) says in one look-up whether a blocked cell
+lies in that stretch. A 12 m ray on a 0.1 m grid crosses at most 87 lines, about 45 on
+average, instead of up to 170 cell boundaries, and each costs a few operations.
+
+Two implementations of the same arithmetic, bit for bit:
+
+* ``_walk``: numpy, all rays at once, segments in passes (most rays end in the first);
+* ``_walk_few``: plain Python over floats, for the handful of beams of one robot, where numpy's
+  per-call overhead would dominate.
+
+The segment bookkeeping, in grid units of the padded grid (one blocked border cell around the
+map, y up): a ray with minor direction ``dv`` enters the k-th line (k >= 1) at
+``t_k = k dt + tb`` with ``dt = 1 / |dv|`` and ``tb = t_1 - dt``, and starts in line 0 at
+``t_0 = 0``; times are clamped to ``[0, t_cap]`` (``t_cap`` a little over the range). The cells
+of line k are major-axis indices ``int(u + t_k du)`` to ``int(u + t_(k+1) du)``; the line holds
+a blocked cell there exactly when the free run from its entry cell is no longer than the
+stretch. The hit time is ``t_k`` if the entry cell itself is blocked, else the time of crossing
+into the blocked cell's face. Past the border wall indices are garbage, but a ray reaches them
+only after the border (always blocked) has stopped it, so the first hit is unaffected.
 """
 from __future__ import annotations
 
@@ -14,7 +32,10 @@ import numpy as np
 
 from sim.grid import OccupancyGrid
 
-_QUARTER = np.array([[0.0], [np.pi / 2]])
+_TINY = 1e-300  # |dv| floor: an axis-parallel ray crosses no line, but stays finite arithmetic
+JUMP_FIRST = False
+LATER = 16
+FIRST_PASS = 12  # lines per ray walked per numpy round (after a jump over open space)
 
 
 @dataclass(frozen=True)
@@ -47,125 +68,181 @@ def cast_rays(grid: OccupancyGrid, x, y, angle, max_range: float, chunk: int | N
     cell, or ``max_range`` if there is none that close. The map edge counts as a wall.
 
     x, y, angle: float arrays broadcastable to one shape; the result has that shape.
+    chunk: lines per ray in the first pass (default :data:`FIRST_PASS`); any value gives the
+    same distances.
     """
     x, y, angle = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64),
                                       np.asarray(angle, dtype=np.float64))
     res = grid.resolution
     # Grid units, y up, shifted by the one-cell padded border.
     pos = np.stack([(x.ravel() - grid.origin[0]) / res + 1.0, (y.ravel() - grid.origin[1]) / res + 1.0])
-    return _walk(grid.padded_up, grid.clearance_up, pos, angle.ravel(), max_range / res, chunk).reshape(x.shape) * res
+    a = angle.ravel()
+    d = np.stack([np.cos(a), np.sin(a)])
+    return _walk(grid, pos, d, max_range / res, chunk).reshape(x.shape) * res
 
 
-def _walk(blocked, clearance, pos, ang, t_max, chunk):
-    """Ranges in cells from positions [2, rays] in grid units. State arrays are [2, rays]
-    (row 0: x axis, row 1: y axis); chunk arrays are [chunk, 2, rays], so reductions run over
-    the leading axis, which numpy does fast."""
-    rows, cols = blocked.shape
-    flat_blocked = blocked.ravel()
+def _limits(t_max: float) -> tuple[float, int]:
+    """(t_cap, lines): times are clamped to t_cap > t_max, and ``lines`` lines always reach
+    past t_max (a line takes dt >= sqrt 2 cells of travel, since |dv| <= 1 / sqrt 2)."""
+    return t_max + 2.0, int(np.ceil(t_max / np.sqrt(2.0))) + 3
+
+
+def _frames(grid: OccupancyGrid):
+    rows, cols = grid.padded_up.shape
+    nb, clear = grid.lidar_frames
+    return rows, cols, nb, clear
+
+
+def _walk(grid: OccupancyGrid, pos: np.ndarray, d: np.ndarray, t_max: float, chunk: int | None = None) -> np.ndarray:
+    """Ranges in cells from positions [2, rays] (padded grid units) along unit directions
+    [2, rays] (row 0: x, row 1: y). Rounds of: jump over lines in open space, then walk the
+    next ``chunk`` lines of every ray still going."""
+    rows, cols, next_blocked, clear = _frames(grid)
+    size = rows * cols
     n = pos.shape[1]
+    t_cap, lines = _limits(t_max)
+    chunk = max(1, int(chunk or FIRST_PASS))
     # Positions off the padded grid are beyond the wall around the map: clamp onto that wall.
-    pos = np.minimum(np.maximum(pos, 0.0), np.array([[cols - 1e-9], [rows - 1e-9]]))
-    d = np.cos(ang[None, :] - _QUARTER)  # rows: cos, sin
-    d[np.abs(d) < 1e-12] = 1e-12  # axis-aligned beams: keeps the crossing arithmetic finite
-    step = np.where(d > 0, 1, -1)
-    t_delta = 1.0 / np.abs(d)  # time between crossings of successive boundaries, per axis
-    floor = np.floor(pos)
-    cell = floor.astype(np.intp)
-    t_next = np.where(d > 0, floor + 1 - pos, pos - floor) * t_delta  # next crossing, per axis
-    start_blocked = flat_blocked[cell[1] * cols + cell[0]]
-    # Crossings of one axis within range: at most t_max |d| + 1 <= t_max + 1.
-    full = int(np.ceil(t_max)) + 1
-    fixed = chunk is not None
-    if not fixed:
-        chunk = _chunk_for(n, full)
-    if chunk >= full:
-        # Few rays: one pass over the whole range; numpy call overhead dominates here.
-        t_hit = _walk_chunk(flat_blocked, cols, pos, d, step, t_delta, cell, t_next, full)[0]
-        return np.where(start_blocked, 0.0, np.minimum(t_hit, t_max))
+    pos = np.minimum(np.maximum(pos, 1e-9), np.array([[cols - 1e-9], [rows - 1e-9]]))
+    horiz = np.abs(d[0]) >= np.abs(d[1])
+    p = np.where(horiz, pos, pos[::-1])  # rows: major, minor coordinate
+    q = np.where(horiz, d, d[::-1])
+    length = np.where(horiz, cols, rows)  # cells per line
+    upos = q[0] > 0
+    u = np.where(upos, p[0], length - p[0])  # mirrored frames: every ray runs towards +u
+    du = np.abs(q[0])
+    dv = q[1]
+    fv = np.floor(p[1])
+    dt = 1.0 / np.maximum(np.abs(dv), _TINY)
+    frac = p[1] - fv
+    vpos = dv > 0
+    tb = np.where(vpos, 1.0 - frac, frac) * dt - dt
+    inv = 1.0 / (dt * du)  # lines per cell of major travel (<= 1)
+    lstep = np.where(vpos, length, -length)
+    line = (2 * ~horiz + ~upos) * size + fv.astype(np.intp) * length  # flat index of the current line
+    cell = u.astype(np.intp)  # entry cell of the current line
+    j = np.zeros(n)  # current line number, as a float for the time formula
     out = np.full(n, t_max)
-    out[start_blocked] = 0.0
-    idx = np.flatnonzero(~start_blocked)
-    if idx.size < n:
-        pos, d, step, t_delta, cell, t_next = (a[:, idx] for a in (pos, d, step, t_delta, cell, t_next))
-    t = np.zeros(idx.size)
-    flat_clear = clearance.ravel()
-    limit = np.array([[cols - 1], [rows - 1]])
-    for _ in range(int(t_max / (min(chunk, 8) - 1)) + 3):  # a pass moves the horizon >= chunk - 1 on
-        # 1. Jump through open space: from anywhere in a cell of clearance c no blocked cell is
-        #    within c cells; land 0.5 short so the landing cell is unambiguous and free.
-        for _ in range(2):
-            c = flat_clear[cell[1] * cols + cell[0]]
-            jump = np.flatnonzero(c >= 1)
-            if jump.size == 0:
+    idx = np.arange(n)
+    first = JUMP_FIRST
+    while True:
+        steps = np.arange(chunk + 1, dtype=np.float64)[:, None]
+        isteps = np.arange(chunk, dtype=np.intp)[:, None]
+        # 1. Jump: every cell within Chebyshev distance cl of the entry cell is free, so the
+        #    next m lines are clear if the ray moves at most cl cells along its line.
+        if not first:
+            cl = clear.take(line + cell)
+            m = (np.maximum(cl - 1, 0) * inv).astype(np.intp)
+            tj = np.minimum((j + m) * dt + tb, t_cap)
+            np.maximum(tj, 0.0, out=tj)  # rays with m = 0 (not jumping): keeps the cast finite
+            cj = (tj * du + u).astype(np.intp)
+            ok = (m >= 1) & (cj - cell <= cl)
+            j = np.where(ok, j + m, j)
+            cell = np.where(ok, cj, cell)
+            line = np.where(ok, line + m * lstep, line)
+        first = True
+        # 2. Walk the next `chunk` lines: line k holds cells[k] .. cells[k + 1].
+        t = (j + steps) * dt + tb  # [chunk + 1, rays]: entry time of each line
+        np.maximum(t[0], 0.0, out=t[0])  # line 0 is entered at t = 0 (later lines at t > 0)
+        np.minimum(t, t_cap, out=t)
+        cells = (t * du + u).astype(np.intp)
+        nb = next_blocked.take((isteps * lstep + line) + cells[:-1], mode="clip")
+        hit = nb <= cells[1:]
+        w = len(idx)
+        at = hit.argmax(0) * w + np.arange(w)  # flat index of each ray's first hit line
+        found = hit.ravel().take(at)
+        b, c, te = nb.ravel().take(at), cells.ravel().take(at), t.ravel().take(at)
+        th = np.where(b == c, te, (b - u) / du)
+        out[idx[found]] = np.minimum(th[found], t_max)
+        go = ~found & (t[-1] < t_max)
+        if not go.any():
+            return out
+        if not go.all():
+            idx, u, du, dt, tb, inv, lstep, line, j = (a[go] for a in (idx, u, du, dt, tb, inv, lstep, line, j))
+            cells = cells[:, go]
+        j = j + chunk
+        cell = cells[-1]
+        line = line + chunk * lstep
+        chunk = LATER
+
+
+def _walk_few(next_blocked, clear, rows: int, cols: int, px: float, py: float, dxs, dys, t_max: float) -> list[float]:
+    """``_walk`` for one position and a few directions, in plain Python, with the same
+    arithmetic in the same order (so the same floats). ``next_blocked`` and ``clear`` index
+    like :attr:`sim.grid.OccupancyGrid.lidar_frames` (lists or memoryviews)."""
+    size = rows * cols
+    t_cap = t_max + 2.0
+    px = min(max(px, 1e-9), cols - 1e-9)
+    py = min(max(py, 1e-9), rows - 1e-9)
+    out = []
+    for dx, dy in zip(dxs, dys):
+        if abs(dx) >= abs(dy):
+            u, v, du, dv, length, frame = px, py, dx, dy, cols, 0
+        else:
+            u, v, du, dv, length, frame = py, px, dy, dx, rows, 2
+        if du > 0:
+            du = abs(du)
+        else:
+            u, du, frame = length - u, abs(du), frame + 1
+        fv = int(v)  # v > 0: int() is floor
+        adv = abs(dv)
+        dt = 1.0 / (adv if adv > _TINY else _TINY)
+        frac = v - fv
+        tb = ((1.0 - frac) if dv > 0 else frac) * dt - dt
+        inv = 1.0 / (dt * du)
+        lstep = length if dv > 0 else -length
+        line = frame * size + fv * length
+        c = int(u)
+        t_in = 0.0
+        j = 0
+        while True:
+            cl = clear[line + c]
+            if cl >= 2:
+                m = int((cl - 1) * inv)
+                if m >= 1:
+                    tj = (j + m) * dt + tb
+                    if tj > t_cap:
+                        tj = t_cap
+                    cj = int(tj * du + u)
+                    if cj - c <= cl:
+                        if tj >= t_max:
+                            out.append(t_max)
+                            break
+                        j += m
+                        c, t_in = cj, tj
+                        line += m * lstep
+                        continue
+            t_out = (j + 1) * dt + tb
+            if t_out > t_cap:
+                t_out = t_cap
+            c2 = int(t_out * du + u)
+            b = next_blocked[line + c]
+            if b <= c2:
+                t = t_in if b == c else (b - u) / du
+                out.append(t if t < t_max else t_max)
                 break
-            tj = t[jump] + (c[jump] - 0.5)
-            dj = d[:, jump]
-            pj = pos[:, jump] + tj * dj
-            fj = np.floor(pj)
-            # Landing past the map edge means the wall around it is hit; clamp, the walk finds it.
-            cell[:, jump] = np.minimum(np.maximum(fj, 0), limit)
-            t_next[:, jump] = tj + np.where(dj > 0, fj + 1 - pj, pj - fj) * t_delta[:, jump]
-            t[jump] = tj
-        # 2. Walk the next `chunk` crossings of each axis; fewer rays left, longer walks.
-        if not fixed:
-            chunk = _chunk_for(idx.size, full)
-        t_hit, horizon, last, other, cross = _walk_chunk(flat_blocked, cols, pos, d, step, t_delta, cell, t_next, chunk)
-        done = (t_hit <= horizon) | (horizon >= t_max) | (t >= t_max)
-        if done.any():
-            out[idx[done]] = np.where(t_hit <= horizon, np.minimum(t_hit, t_max), t_max)[done]
-            go = ~done
-            if not go.any():
+            if t_out >= t_max:
+                out.append(t_max)
                 break
-            idx, t, horizon = idx[go], t[go], horizon[go]
-            pos, d, step, t_delta, cell, t_next, last, other, cross = (
-                a[:, go] for a in (pos, d, step, t_delta, cell, t_next, last, other, cross))
-        # 3. Rays still going continue from the cell entered at the horizon.
-        by_x = last[0] <= last[1]
-        new_cell = np.where(by_x, np.stack([cross[0], other[0]]), np.stack([other[1], cross[1]]))
-        t_next = t_next + np.abs(new_cell - cell) * t_delta
-        cell = new_cell
-        t = horizon
+            c, t_in = c2, t_out
+            line += lstep
+            j += 1
     return out
 
 
-WALK_BUDGET = 1 << 16  # crossings examined per pass: bounds memory, and sets how many passes
-
-
-def _chunk_for(rays: int, full: int) -> int:
-    """Crossings per axis to walk in one pass: the whole range when the rays are few (numpy
-    call overhead dominates), else what the budget allows (array work dominates, and the
-    clearance jumps between passes skip open space)."""
-    return int(min(full, max(8, WALK_BUDGET // (2 * max(rays, 1)))))
-
-
-def _walk_chunk(flat_blocked, cols, pos, d, step, t_delta, cell, t_next, chunk):
-    """First blocked cell among the next ``chunk`` crossings of each axis, in closed form.
-
-    The i-th x-crossing enters column cx + (i+1) sx, in the row where the ray is at that time
-    (symmetrically for y). Only cells entered before the horizon (the earlier of the two last
-    crossings) are surely all listed, so a hit counts only up to it. Indices past the border
-    wall may wrap around; harmless, since a ray gets there through the wall first.
-
-    Returns (time of the first hit or inf [rays], horizon [rays], last crossing times
-    [2, rays], and the other-axis and crossing-axis cell index at each axis' last crossing).
-    """
-    k = np.arange(chunk, dtype=np.float64)[:, None, None]
-    times = t_next + t_delta * k  # [chunk, axis, rays]
-    other = np.floor(pos[::-1] + times * d[::-1]).astype(np.intp)
-    cross = cell + step * (k + 1).astype(np.intp)
-    flat = other * np.array([[cols], [1]]) + cross * np.array([[1], [cols]])
-    t_hit = np.where(flat_blocked.take(flat, mode="clip"), times, np.inf).min(0).min(0)
-    last = times[-1]
-    return t_hit, last.min(0), last, other[-1], cross[-1]
-
-
 class Lidar:
-    """A lidar of fixed layout on one map: ``scan(pose, rng)`` for a batch of poses."""
+    """A lidar of fixed layout on one map: ``ranges(pose)`` for a batch of poses,
+    ``ranges_one(x, y, cos, sin)`` for one robot (the same floats, without numpy's overhead)."""
 
     def __init__(self, grid: OccupancyGrid, config: LidarConfig = LidarConfig()):
         self.grid = grid
         self.config = config
         self.angles = config.angles
+        self._cos, self._sin = np.cos(self.angles), np.sin(self.angles)
+        self._cos_list, self._sin_list = self._cos.tolist(), self._sin.tolist()
+        self._next_blocked, self._clear = (memoryview(a) for a in grid.lidar_frames)
+        self._rows, self._cols = grid.padded_up.shape
+        self._t_max = config.max_range / grid.resolution
 
     def ranges(self, pose: np.ndarray) -> np.ndarray:
         """Noise-free ranges [N, beams], metres, for poses [N, 3] (x, y, theta)."""
@@ -173,9 +250,24 @@ class Lidar:
         grid = self.grid
         beams = len(self.angles)
         pos = np.repeat(((pose[:, :2] - grid.origin) / grid.resolution + 1.0).T, beams, axis=1)
-        ang = (pose[:, 2:3] + self.angles).ravel()
-        r = _walk(grid.padded_up, grid.clearance_up, pos, ang, self.config.max_range / grid.resolution, None)
+        c, s = np.cos(pose[:, 2:3]), np.sin(pose[:, 2:3])
+        # Beam directions by rotating the layout (as ranges_one does): [2, N * beams].
+        d = np.stack([(c * self._cos - s * self._sin).ravel(), (s * self._cos + c * self._sin).ravel()])
+        r = _walk(grid, pos, d, self._t_max)
         return r.reshape(len(pose), beams) * grid.resolution
+
+    def ranges_one(self, x: float, y: float, cos_th: float, sin_th: float) -> list[float]:
+        """Noise-free ranges (list of floats, metres) of one robot at (x, y) with heading
+        cosine and sine ``cos_th``, ``sin_th`` (``np.cos`` / ``np.sin`` of theta, so that the
+        result equals :meth:`ranges` bit for bit)."""
+        grid = self.grid
+        res = grid.resolution
+        px = (x - grid.origin[0]) / res + 1.0
+        py = (y - grid.origin[1]) / res + 1.0
+        dxs = [cos_th * ca - sin_th * sa for ca, sa in zip(self._cos_list, self._sin_list)]
+        dys = [sin_th * ca + cos_th * sa for ca, sa in zip(self._cos_list, self._sin_list)]
+        r = _walk_few(self._next_blocked, self._clear, self._rows, self._cols, px, py, dxs, dys, self._t_max)
+        return [v * res for v in r]
 
     def add_noise(self, ranges: np.ndarray, noise: np.ndarray) -> np.ndarray:
         """Readings as the example's sensor gives them: Gaussian noise on returns, no return ->
@@ -183,3 +275,12 @@ class Lidar:
         r = self.config.max_range
         noisy = np.where(ranges >= r, r, ranges + self.config.noise_sigma * noise)
         return np.minimum(np.maximum(noisy, 0.0), r)
+
+    def add_noise_one(self, ranges: list[float], noise: list[float]) -> list[float]:
+        """:meth:`add_noise` for one robot's list of ranges (the same floats)."""
+        r, sigma = self.config.max_range, self.config.noise_sigma
+        out = []
+        for v, e in zip(ranges, noise):
+            v = r if v >= r else v + sigma * e
+            out.append(r if v > r else (0.0 if v < 0.0 else v))
+        return out

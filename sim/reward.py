@@ -74,6 +74,15 @@ class RewardFunction:
         self.output = reward_output
         self._column = names.index(reward_output) if len(names) > 1 else None
         self.range = tuple(kernel.outputs[names.index(reward_output)].range)
+        self._row = np.zeros((1, len(self.signals)))  # the one-robot input row, reused
+
+    def one(self, signals: Mapping[str, float]) -> float:
+        """Reward of one robot from a dict of float signals: one [1, k] kernel call."""
+        row = self._row
+        for j, name in enumerate(self.signals):
+            row[0, j] = signals[name]
+        y = self.kernel(row)
+        return float(y[0] if self._column is None else y[0, self._column])
 
     def __call__(self, signals: Mapping[str, np.ndarray]) -> np.ndarray:
         """Reward [B] float64 from a dict of signal arrays [B]."""

@@ -26,20 +26,48 @@ def command(action: np.ndarray, config: RobotConfig) -> tuple[np.ndarray, np.nda
     return 0.5 * config.max_linear_speed * (a[:, 0] + 1.0), config.max_angular_speed * a[:, 1]
 
 
+def command_one(a0: float, a1: float, config: RobotConfig) -> tuple[float, float]:
+    """:func:`command` for one robot on floats (the same floats)."""
+    a0 = -1.0 if a0 < -1.0 else (1.0 if a0 > 1.0 else a0)
+    a1 = -1.0 if a1 < -1.0 else (1.0 if a1 > 1.0 else a1)
+    return 0.5 * config.max_linear_speed * (a0 + 1.0), config.max_angular_speed * a1
+
+
+_TWO_PI = 2.0 * np.pi
+
+
 def move(pose: np.ndarray, v: np.ndarray, w: np.ndarray, dt: float) -> np.ndarray:
     """Unicycle x' = v cos th, y' = v sin th, th' = w over one sample with v, w held constant.
 
     Integrated exactly (an arc, or a straight segment when w = 0), so the path length of a step
-    is exactly v dt and the result does not depend on the integrator.
+    is exactly v dt and the result does not depend on the integrator. Headings stay in
+    (-pi, pi] (a step turns by less than pi).
     """
     x, y, th = pose[:, 0], pose[:, 1], pose[:, 2]
     dth = w * dt
+    half = 0.5 * dth
     small = np.abs(dth) < 1e-9
-    # Chord of the arc: length v dt sinc(dth / 2), direction th + dth / 2.
-    chord = v * dt * np.where(small, 1.0, np.sinc(dth / (2 * np.pi)))
-    mid = th + 0.5 * dth
-    th_new = np.arctan2(np.sin(th + dth), np.cos(th + dth))  # wrap to (-pi, pi]
+    # Chord of the arc: length v dt sin(dth / 2) / (dth / 2), direction th + dth / 2.
+    chord = v * dt * np.where(small, 1.0, np.sin(half) / np.where(small, 1.0, half))
+    mid = th + half
+    th_new = th + dth
+    th_new = np.where(th_new > np.pi, th_new - _TWO_PI, np.where(th_new <= -np.pi, th_new + _TWO_PI, th_new))
     return np.stack([x + chord * np.cos(mid), y + chord * np.sin(mid), th_new], axis=1)
+
+
+def move_one(x: float, y: float, th: float, v: float, w: float, dt: float) -> tuple[float, float, float]:
+    """:func:`move` for one robot on floats. Sines and cosines come from numpy, as in the
+    batched version, so the two agree bit for bit on every platform."""
+    dth = w * dt
+    half = 0.5 * dth
+    chord = v * dt * (1.0 if abs(dth) < 1e-9 else float(np.sin(half)) / half)
+    mid = th + half
+    th_new = th + dth
+    if th_new > np.pi:
+        th_new = th_new - _TWO_PI
+    elif th_new <= -np.pi:
+        th_new = th_new + _TWO_PI
+    return x + chord * float(np.cos(mid)), y + chord * float(np.sin(mid)), th_new
 
 
 def body_hits(grid: OccupancyGrid, xy: np.ndarray, radius: float) -> np.ndarray:
