@@ -125,7 +125,8 @@ def test_every_documented_code_has_a_golden_case():
     assert len(documented) > 20
     covered = {c[0] for c in FZ_CASES} | {c[0] for c in YAML_CASES}
     file_level = {"bad-file", "empty-file"}  # tested on real files in test_cli.py
-    assert documented - covered - file_level == set()
+    interop = {"rule-index", "lossy", "resolution"}  # tested in test_interop_*.py
+    assert documented - covered - file_level - interop == set()
 
 
 @pytest.mark.parametrize("code, text, hint", [

@@ -50,6 +50,14 @@ bad-structure        error     a YAML value of the wrong kind (a list where a nu
 duplicate-option     error     an option given twice on one declaration
 misplaced-option     error     an option that does not belong to this kind of variable
 ==================== ========= ===========================================================
+
+Found while converting to or from other tools' formats (``fuzzyc.interop``, tested there):
+
+==================== ========= ===========================================================
+rule-index           error     a .fis rule names a term index the variable does not have
+lossy                error     the target format cannot express a feature (a warning with --lossy)
+resolution           warning   fuzzylite samples the output differently from MATLAB's 101 points
+==================== ========= ===========================================================
 """
 
 from __future__ import annotations
