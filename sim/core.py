@@ -52,6 +52,8 @@ class NavCore:
         if len(free) == 0:
             raise ValueError(f"{grid.name}: the map has no free cell to start in")
         self._free_xy = np.stack(grid.cell_to_world(free[:, 0], free[:, 1]), axis=1)  # cell centres
+        if task == "goal":
+            self._init_components(free)
         n, b = self.n, lidar.beams
         self.rngs: list[np.random.Generator | None] = [None] * n
         self.pose = np.zeros((n, 3))
@@ -76,10 +78,10 @@ class NavCore:
                 if rng is not self.rngs[i]:
                     self.rngs[i] = rng
                     self._cursor[i] = _NOISE_BLOCK
-        pose, ranges = self._sample_starts(ids)
+        pose, ranges, start_cell = self._sample_starts(ids)
         self.pose[ids] = pose
         if self.task == "goal":
-            self.goal[ids] = self._sample_goals(ids, pose)
+            self.goal[ids] = self._sample_goals(ids, pose, start_cell)
         self.path_length[ids] = 0.0
         self.steps[ids] = 0
         self.collision[ids] = False
@@ -94,10 +96,13 @@ class NavCore:
         with free-cell rejection), resampled until every beam reads >= start_clearance."""
         pose = np.zeros((len(ids), 3))
         ranges = np.zeros((len(ids), self.lidar.config.beams))
+        start_cell = np.zeros(len(ids), dtype=np.intp)
         pending = np.arange(len(ids))
         tries = 16
         for _ in range(1000):
-            cand = np.stack([self._candidates(ids[j], tries) for j in pending])  # [p, tries, 3]
+            drawn = [self._candidates(ids[j], tries) for j in pending]
+            cand = np.stack([d[0] for d in drawn])  # [p, tries, 3]
+            cells = np.stack([d[1] for d in drawn])  # [p, tries]: their free-cell indices
             # The first candidate that passes wins; scan candidate c only for robots still
             # looking (most pass at once), which picks what scanning all of them would.
             found = np.zeros(len(pending), dtype=bool)
@@ -108,31 +113,55 @@ class NavCore:
                 sub = cand[looking, c]
                 r = self.lidar.ranges(sub)
                 ok = r.min(1) >= self.robot.start_clearance
+                if self.task == "goal":  # a start from which some goal can be reached
+                    ok &= self._goal_capable[self._comp_of_free[cells[looking, c]]]
                 if self.robot.body_radius > 0:
                     ok &= ~body_hits(self.grid, sub[:, :2], self.robot.body_radius)
                 won = looking[ok]
                 pose[pending[won]] = sub[ok]
                 ranges[pending[won]] = r[ok]
+                start_cell[pending[won]] = cells[looking, c][ok]
                 found[won] = True
             pending = pending[~found]
             if pending.size == 0:
-                return pose, ranges
+                return pose, ranges, start_cell
         raise ValueError(f"{self.grid.name}: found no start pose with every beam >= "
                          f"{self.robot.start_clearance} m; the map has no room to drive")
 
-    def _candidates(self, i, count):
+    def _candidates(self, i, count, cells=None):
+        """``count`` poses uniform over the free area (or over free cells ``cells``, indices
+        into ``grid.free_cells``) and heading, from robot i's generator; and their cells."""
         rng = self.rngs[i]
-        cell = rng.integers(0, len(self._free_xy), size=count)
+        k = rng.integers(0, len(self._free_xy) if cells is None else len(cells), size=count)
+        cell = k if cells is None else cells[k]
         u = rng.random((count, 3))
         xy = self._free_xy[cell] + (u[:, :2] - 0.5) * self.grid.resolution
-        return np.concatenate([xy, (2 * u[:, 2:] - 1) * np.pi], axis=1)
+        return np.concatenate([xy, (2 * u[:, 2:] - 1) * np.pi], axis=1), cell
 
-    def _sample_goals(self, ids, start):
-        """A free point with start clearance around it, at least min_goal_distance away."""
+    def _init_components(self, free):
+        """Goals must be reachable: per free cell its 4-connected component of free space
+        (:attr:`OccupancyGrid.free_components`), each component's cells, and whether it holds
+        a cell whose centre has start_clearance all around (some goal point exists there)."""
+        grid = self.grid
+        label = grid.free_components[free[:, 0], free[:, 1]]
+        roots, comp = np.unique(label, return_inverse=True)
+        self._comp_of_free = comp  # component number of each free cell
+        order = np.argsort(comp, kind="stable")
+        bounds = np.searchsorted(comp[order], np.arange(len(roots) + 1))
+        self._comp_cells = [order[bounds[c]:bounds[c + 1]] for c in range(len(roots))]
+        # Box clearance c: every blocked cell is >= (c + 0.5) cells from the centre.
+        need = self.robot.start_clearance / grid.resolution - 0.5
+        clearance = grid.clearance_up[::-1][1:-1, 1:-1][free[:, 0], free[:, 1]]
+        self._goal_capable = np.bincount(comp, weights=clearance >= need, minlength=len(roots)) > 0
+
+    def _sample_goals(self, ids, start, start_cell):
+        """A point in the start's connected component of free space (so a path exists), with
+        start clearance around it, at least min_goal_distance from the start."""
         goals = np.zeros((len(ids), 2))
         for j, i in enumerate(ids):
+            cells = self._comp_cells[self._comp_of_free[start_cell[j]]]
             for _ in range(1000):
-                xy = self._candidates(i, 16)[:, :2]
+                xy = self._candidates(i, 16, cells)[0][:, :2]
                 clear = ~body_hits(self.grid, xy, self.robot.start_clearance)
                 far = np.hypot(*(xy - start[j, :2]).T) >= self.min_goal_distance
                 ok = clear & far
@@ -140,7 +169,8 @@ class NavCore:
                     goals[j] = xy[ok.argmax()]
                     break
             else:
-                raise ValueError(f"{self.grid.name}: found no goal {self.min_goal_distance} m from the start")
+                raise ValueError(f"{self.grid.name}: found no goal {self.min_goal_distance} m from the start "
+                                 "in its connected free space")
         return goals
 
     def _draw_noise(self, ids):

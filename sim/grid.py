@@ -7,7 +7,6 @@ the map does not say the space is free.
 """
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -148,6 +147,13 @@ class OccupancyGrid:
         return out
 
     @cached_property
+    def free_components(self) -> np.ndarray:
+        """:func:`components` of the free cells, [rows, cols] like :attr:`occupied` (row 0 on top)."""
+        out = components(~self.occupied)
+        out.setflags(write=False)
+        return out
+
+    @cached_property
     def free_cells(self) -> np.ndarray:
         """(row, col) indices [n, 2] of free cells, row 0 on top."""
         return np.argwhere(~self.occupied)
@@ -178,29 +184,45 @@ def box_clearance(blocked: np.ndarray, cap: int = 1000) -> np.ndarray:
     return out
 
 
-def largest_component(free: np.ndarray) -> np.ndarray:
-    """Boolean mask of the largest 4-connected component of ``free`` (breadth-first search;
-    meant for generated maps of a few thousand cells)."""
+def components(free: np.ndarray) -> np.ndarray:
+    """Labels of the 4-connected components of ``free`` (int64, same shape): each free cell
+    gets the smallest flat index in its component, blocked cells -1.
+
+    A point robot passes between two free cells only through their shared side (through a
+    corner it would touch both blocked cells), hence 4-connectivity. Union-find in numpy: hook
+    every edge's larger root onto the smaller, then halve paths until every label is a root;
+    repeat until both ends of every edge agree (a few rounds).
+    """
+    free = np.asarray(free, dtype=bool)
     rows, cols = free.shape
-    label = np.full(free.shape, -1, dtype=np.int64)
-    best, best_size, n = -1, 0, 0
-    flat_free = free.ravel()
-    flat_label = label.ravel()
-    for start in np.flatnonzero(flat_free):
-        if flat_label[start] >= 0:
-            continue
-        flat_label[start] = n
-        queue = deque([start])
-        size = 0
-        while queue:
-            cell = queue.popleft()
-            size += 1
-            r, c = divmod(cell, cols)
-            for nb, ok in ((cell - cols, r > 0), (cell + cols, r < rows - 1), (cell - 1, c > 0), (cell + 1, c < cols - 1)):
-                if ok and flat_free[nb] and flat_label[nb] < 0:
-                    flat_label[nb] = n
-                    queue.append(nb)
-        if size > best_size:
-            best, best_size = n, size
-        n += 1
-    return label == best if best >= 0 else np.zeros_like(free)
+    flat = free.ravel()
+    index = np.arange(flat.size).reshape(rows, cols)
+    pairs = [(index[:, :-1][free[:, :-1] & free[:, 1:]], index[:, 1:][free[:, :-1] & free[:, 1:]]),
+             (index[:-1][free[:-1] & free[1:]], index[1:][free[:-1] & free[1:]])]
+    a = np.concatenate([p[0] for p in pairs])
+    b = np.concatenate([p[1] for p in pairs])
+    label = np.arange(flat.size)
+    while True:
+        la, lb = label[a], label[b]
+        differ = la != lb
+        if not differ.any():
+            break
+        la, lb = la[differ], lb[differ]
+        np.minimum.at(label, np.maximum(la, lb), np.minimum(la, lb))
+        while True:  # path halving to the roots
+            nxt = label[label]
+            if np.array_equal(nxt, label):
+                break
+            label = nxt
+    return np.where(flat, label, -1).reshape(rows, cols)
+
+
+def largest_component(free: np.ndarray) -> np.ndarray:
+    """Boolean mask of the largest 4-connected component of ``free`` (ties: the one whose
+    first cell in row-major order comes first)."""
+    label = components(free).ravel()
+    label = label[label >= 0]
+    if label.size == 0:
+        return np.zeros_like(free, dtype=bool)
+    counts = np.bincount(label)
+    return components(free) == int(np.argmax(counts))

@@ -34,8 +34,9 @@ from sim.grid import OccupancyGrid
 
 _TINY = 1e-300  # |dv| floor: an axis-parallel ray crosses no line, but stays finite arithmetic
 JUMP_FIRST = False
-LATER = 16
-FIRST_PASS = 12  # lines per ray walked per numpy round (after a jump over open space)
+FEW_RAYS = 32  # up to this many rays per call, Lidar.ranges walks them in plain Python
+FIRST_PASS = 12  # lines per ray walked in the first numpy round, from the start
+LATER = 24  # lines per ray walked in each later round, after a jump over open space
 
 
 @dataclass(frozen=True)
@@ -119,34 +120,35 @@ def _walk(grid: OccupancyGrid, pos: np.ndarray, d: np.ndarray, t_max: float, chu
     tb = np.where(vpos, 1.0 - frac, frac) * dt - dt
     inv = 1.0 / (dt * du)  # lines per cell of major travel (<= 1)
     lstep = np.where(vpos, length, -length)
-    line = (2 * ~horiz + ~upos) * size + fv.astype(np.intp) * length  # flat index of the current line
-    cell = u.astype(np.intp)  # entry cell of the current line
-    j = np.zeros(n)  # current line number, as a float for the time formula
+    line = (2 * ~horiz + ~upos) * size + fv.astype(np.intp) * length  # flat index of line 0
+    # Per-ray state, stacked so that dropping finished rays is two fancy-index calls.
+    fs = np.stack([u, du, dt, tb, inv, np.zeros(n)])  # j (last row): current line, as a float
+    ints = np.stack([np.arange(n), lstep, line, u.astype(np.intp)])  # ray, step, line, entry cell
     out = np.full(n, t_max)
-    idx = np.arange(n)
-    first = JUMP_FIRST
+    jump = JUMP_FIRST  # the first round walks from the start (short beams end in it)
     while True:
-        steps = np.arange(chunk + 1, dtype=np.float64)[:, None]
-        isteps = np.arange(chunk, dtype=np.intp)[:, None]
-        # 1. Jump: every cell within Chebyshev distance cl of the entry cell is free, so the
-        #    next m lines are clear if the ray moves at most cl cells along its line.
-        if not first:
+        u, du, dt, tb, inv, j = fs
+        idx, lstep, line, cell = ints
+        if jump:
+            # 1. Jump: every cell within Chebyshev distance cl of the entry cell is free, so
+            #    the next m lines are clear if the ray moves at most cl cells along its line.
             cl = clear.take(line + cell)
             m = (np.maximum(cl - 1, 0) * inv).astype(np.intp)
             tj = np.minimum((j + m) * dt + tb, t_cap)
             np.maximum(tj, 0.0, out=tj)  # rays with m = 0 (not jumping): keeps the cast finite
             cj = (tj * du + u).astype(np.intp)
             ok = (m >= 1) & (cj - cell <= cl)
-            j = np.where(ok, j + m, j)
-            cell = np.where(ok, cj, cell)
-            line = np.where(ok, line + m * lstep, line)
-        first = True
+            m *= ok
+            j += m
+            line += m * lstep
+            cell[:] = np.where(ok, cj, cell)
         # 2. Walk the next `chunk` lines: line k holds cells[k] .. cells[k + 1].
-        t = (j + steps) * dt + tb  # [chunk + 1, rays]: entry time of each line
+        steps = np.arange(chunk + 1, dtype=np.float64)[:, None]
+        t = (steps + j if jump else steps) * dt + tb  # [chunk + 1, rays]: entry time of each line
         np.maximum(t[0], 0.0, out=t[0])  # line 0 is entered at t = 0 (later lines at t > 0)
         np.minimum(t, t_cap, out=t)
         cells = (t * du + u).astype(np.intp)
-        nb = next_blocked.take((isteps * lstep + line) + cells[:-1], mode="clip")
+        nb = next_blocked.take((steps[:-1].astype(np.intp) * lstep + line) + cells[:-1], mode="clip")
         hit = nb <= cells[1:]
         w = len(idx)
         at = hit.argmax(0) * w + np.arange(w)  # flat index of each ray's first hit line
@@ -157,13 +159,12 @@ def _walk(grid: OccupancyGrid, pos: np.ndarray, d: np.ndarray, t_max: float, chu
         go = ~found & (t[-1] < t_max)
         if not go.any():
             return out
+        j += chunk
+        line += chunk * lstep
+        cell[:] = cells[-1]
         if not go.all():
-            idx, u, du, dt, tb, inv, lstep, line, j = (a[go] for a in (idx, u, du, dt, tb, inv, lstep, line, j))
-            cells = cells[:, go]
-        j = j + chunk
-        cell = cells[-1]
-        line = line + chunk * lstep
-        chunk = LATER
+            fs, ints = fs[:, go], ints[:, go]
+        jump, chunk = True, LATER
 
 
 def _walk_few(next_blocked, clear, rows: int, cols: int, px: float, py: float, dxs, dys, t_max: float) -> list[float]:
@@ -249,6 +250,10 @@ class Lidar:
         pose = np.asarray(pose, dtype=np.float64)
         grid = self.grid
         beams = len(self.angles)
+        if len(pose) * beams <= FEW_RAYS:  # numpy's per-call overhead would dominate: plain Python
+            c, s = np.cos(pose[:, 2]).tolist(), np.sin(pose[:, 2]).tolist()
+            rows = [self.ranges_one(x, y, ci, si) for (x, y), ci, si in zip(pose[:, :2].tolist(), c, s)]
+            return np.array(rows, dtype=np.float64).reshape(len(pose), beams)
         pos = np.repeat(((pose[:, :2] - grid.origin) / grid.resolution + 1.0).T, beams, axis=1)
         c, s = np.cos(pose[:, 2:3]), np.sin(pose[:, 2:3])
         # Beam directions by rotating the layout (as ranges_one does): [2, N * beams].

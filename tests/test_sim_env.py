@@ -12,7 +12,7 @@ import pytest
 
 import sim
 from sim.core import SIGNALS
-from test_sim_support import FakeKernel, TURTLEBOT, needs_shared_maps
+from test_sim_support import FakeKernel, TURTLEBOT, WILLOW, needs_shared_maps
 
 IDS = sim.ENV_IDS
 
@@ -144,6 +144,30 @@ def test_goal_success_within_tolerance():
     obs, reward, term, trunc, info = env.step(np.zeros(2, dtype=np.float32))
     assert term and info["success"] and not info["collision"]
     assert info["signals"]["goal_distance"] <= 50.0
+
+
+def _two_sealed_rooms():
+    occ = np.zeros((20, 30), dtype=bool)
+    occ[0], occ[-1], occ[:, 0], occ[:, -1] = True, True, True, True
+    occ[:, 12] = True  # a wall with no door: rooms of 11 x 18 and 17 x 18 cells
+    return sim.OccupancyGrid(occ, 1.0, (0.0, 0.0), "two sealed rooms")
+
+
+@pytest.mark.parametrize("grid, min_rooms", [(_two_sealed_rooms(), 2), pytest.param(str(WILLOW), 1, marks=needs_shared_maps)],
+                         ids=["two-rooms", "willow"])
+def test_goals_lie_in_the_start_component(grid, min_rooms):
+    env = make("fuzzynav/Goal-v0", map=grid).unwrapped
+    g = env.core.grid
+    labels = g.free_components
+    rooms = set()
+    for seed in range(40):
+        obs, info = env.reset(seed=seed)
+        start = g.world_to_cell(*info["pose"][:2])
+        goal = g.world_to_cell(*env.core.goal[0])
+        assert labels[start] >= 0 and labels[start] == labels[goal]
+        assert not env.core.grid.is_occupied(*env.core.goal[0])
+        rooms.add(int(labels[start]))
+    assert len(rooms) >= min_rooms  # starts still cover every room that has room to drive
 
 
 def test_goal_signals_and_progress():

@@ -43,6 +43,48 @@ def test_random_maps_are_reproducible_from_the_seed_and_drivable():
         assert 0.15 <= g.occupied_fraction <= 0.5
 
 
+def _bfs_labels(free):
+    """Reference: breadth-first search from each unlabelled free cell in row-major order."""
+    from collections import deque
+
+    rows, cols = free.shape
+    label = np.full(free.shape, -1)
+    for start in zip(*np.nonzero(free)):
+        if label[start] >= 0:
+            continue
+        label[start] = start[0] * cols + start[1]
+        queue = deque([start])
+        while queue:
+            r, c = queue.popleft()
+            for rr, cc in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)):
+                if 0 <= rr < rows and 0 <= cc < cols and free[rr, cc] and label[rr, cc] < 0:
+                    label[rr, cc] = label[start]
+                    queue.append((rr, cc))
+    return label
+
+
+def test_components_equal_a_breadth_first_search():
+    from sim.grid import components, largest_component
+
+    rng = np.random.default_rng(5)
+    for _ in range(150):
+        free = rng.random(tuple(rng.integers(1, 25, size=2))) < rng.uniform(0.3, 0.9)
+        ref = _bfs_labels(free)
+        np.testing.assert_array_equal(components(free), ref)
+        sizes = np.bincount(ref[ref >= 0]) if free.any() else np.zeros(1)
+        assert largest_component(free).sum() == sizes.max()
+    diagonal = np.eye(3, dtype=bool)  # touching corners do not connect (4-connectivity)
+    assert len(np.unique(components(diagonal)[diagonal])) == 3
+
+
+@needs_shared_maps
+def test_willow_garage_has_many_components():
+    g = load_map(WILLOW)
+    labels = g.free_components
+    assert labels.shape == g.shape and (labels[g.occupied] == -1).all()
+    assert len(np.unique(labels[~g.occupied])) > 10  # sealed rooms and scan speckle
+
+
 def test_frames_round_trip_and_row_zero_is_the_top():
     occ = np.zeros((4, 6), dtype=bool)
     occ[0, 0] = True  # top-left cell
