@@ -111,3 +111,19 @@ def restore_generator(state: dict) -> np.random.Generator:
     bit_generator = getattr(np.random, state["bit_generator"])()
     bit_generator.state = state
     return np.random.Generator(bit_generator)
+
+
+def legacy_numpy_state() -> list:
+    """numpy's global (legacy) RNG state as plain values (weights_only refuses numpy arrays)."""
+    name, keys, position, has_gauss, cached = np.random.get_state()
+    return [name, keys.tolist(), int(position), int(has_gauss), float(cached)]
+
+
+def restore_legacy_numpy_state(state) -> tuple:
+    name, keys, position, has_gauss, cached = state
+    return (name, np.asarray(keys, dtype=np.uint32), int(position), int(has_gauss), float(cached))
+
+
+def restore_python_state(state) -> tuple:
+    version, internal, gauss = state
+    return (int(version), tuple(int(v) for v in internal), gauss)

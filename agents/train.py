@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import random
-import signal
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +22,7 @@ import torch
 from agents import checkpoint, rundir
 from agents.buffer import ReplayBuffer
 from agents.config import Config
+from agents.interrupt import StopRequest, sigint_deferred
 from agents.ddpg import DDPG
 from agents.envs import ActionScale, dims, episode_seed, info_array, make_envs, reset_some, supports_reset_mask
 from agents.metrics import MovingAverage
@@ -106,8 +106,8 @@ def train(
         states = resume["rng"]
         action_rng = checkpoint.restore_generator(states["actions"])
         sampling_rng = checkpoint.restore_generator(states["sampling"])
-        random.setstate(_python_state(states["python"]))
-        np.random.set_state(_legacy_numpy_state(states["numpy"]))
+        random.setstate(checkpoint.restore_python_state(states["python"]))
+        np.random.set_state(checkpoint.restore_legacy_numpy_state(states["numpy"]))
         torch.set_rng_state(states["torch"])
         counters = Counters(**resume["counters"])
         reward_average = MovingAverage(config.average_window, list(resume["reward_window"]))
@@ -162,7 +162,7 @@ def train(
                 "actions": checkpoint.generator_state(action_rng),
                 "sampling": checkpoint.generator_state(sampling_rng),
                 "python": random.getstate(),
-                "numpy": _plain_legacy_numpy_state(),
+                "numpy": checkpoint.legacy_numpy_state(),
                 "torch": torch.get_rng_state(),
             },
             "counters": vars(counters).copy(),
@@ -178,12 +178,12 @@ def train(
     def save() -> Path:
         path = run_dir / checkpoint.FILENAME
         data = payload()
-        with _sigint_deferred():  # a second Ctrl-C must not cut the save short
+        with sigint_deferred():  # a second Ctrl-C must not cut the save short
             checkpoint.save(path, data)
         return path
 
     reason = ""
-    stop_request = _StopRequest()
+    stop_request = StopRequest()
     try:
         while not reason:
             if stop_request.pending:  # Ctrl-C: stop between steps, where the state is consistent
@@ -314,61 +314,3 @@ def _flag(values: np.ndarray | None, i: int) -> bool | None:
 
 def _stop_on_average(config: Config, average: float) -> bool:
     return config.stop_average_reward is not None and average >= config.stop_average_reward
-
-
-def _plain_legacy_numpy_state() -> list:
-    name, keys, position, has_gauss, cached = np.random.get_state()
-    return [name, keys.tolist(), int(position), int(has_gauss), float(cached)]
-
-
-def _legacy_numpy_state(state) -> tuple:
-    name, keys, position, has_gauss, cached = state
-    return (name, np.asarray(keys, dtype=np.uint32), int(position), int(has_gauss), float(cached))
-
-
-def _python_state(state) -> tuple:
-    version, internal, gauss = state
-    return (int(version), tuple(int(v) for v in internal), gauss)
-
-
-class _StopRequest:
-    """The first Ctrl-C asks the loop to stop after the current step; a second one interrupts."""
-
-    def __init__(self):
-        self.pending = False
-        try:
-            self.previous = signal.signal(signal.SIGINT, self._note)
-        except ValueError:  # not the main thread
-            self.previous = None
-
-    def _note(self, signum, frame):
-        if self.pending:
-            raise KeyboardInterrupt
-        self.pending = True
-
-    def restore(self) -> None:
-        if self.previous is not None:
-            signal.signal(signal.SIGINT, self.previous)
-            self.previous = None
-
-
-class _sigint_deferred:
-    """Hold SIGINT while a checkpoint is written; deliver it afterwards."""
-
-    def __enter__(self):
-        self.pending = False
-        try:
-            self.previous = signal.signal(signal.SIGINT, self._note)
-        except ValueError:  # not the main thread: signals cannot be handled here anyway
-            self.previous = None
-        return self
-
-    def _note(self, signum, frame):
-        self.pending = True
-
-    def __exit__(self, *exc):
-        if self.previous is not None:
-            signal.signal(signal.SIGINT, self.previous)
-        if self.pending:
-            raise KeyboardInterrupt
-        return False
