@@ -123,7 +123,7 @@ class OccupancyGrid:
 
     @cached_property
     def lidar_frames(self) -> tuple[np.ndarray, np.ndarray]:
-        """Tables for the lidar (:mod:`sim.lidar`), flat int32 in four *frames* of
+        """Tables for the lidar (:mod:`sim.lidar`), flat int32, over four *frames* of
         :attr:`padded_up`, each a block of lines x cells (``size`` entries):
 
         0. lines = rows (y), cells = columns (x): rays going +x;
@@ -131,20 +131,33 @@ class OccupancyGrid:
         2. lines = columns (x), cells = rows (y): rays going +y;
         3. the same mirrored in y: rays going -y.
 
-        Returns ``(next_blocked, clearance)``: at ``frame * size + line * cells + cell``, the
-        index of the first blocked cell at or after ``cell`` in its line (the padded border
-        guarantees one), and :attr:`clearance_up` of that cell.
+        Returns ``(next_blocked, ahead)``. ``next_blocked[frame * size + line * cells + cell]``
+        is the first blocked cell at or after ``cell`` in its line (the blocked border
+        guarantees one). ``ahead`` has eight blocks, ``2 frame + (1 if lines decrease)``: the
+        largest r such that the (r+1) x (r+1) box of cells from the cell on, ahead along the
+        cells and along the lines the ray moves through, is free (-1 at a blocked cell).
         """
-        up, clear = self.padded_up, self.clearance_up
-        blocks, clears = [], []
-        for g, c in ((up, clear), (up[:, ::-1], clear[:, ::-1]), (up.T, clear.T), (up.T[:, ::-1], clear.T[:, ::-1])):
+        up = self.padded_up
+        blocks, ahead = [], []
+        for g in (up, up[:, ::-1], up.T, up.T[:, ::-1]):
             idx = np.broadcast_to(np.arange(g.shape[1]), g.shape)
             blocks.append(np.minimum.accumulate(np.where(g, idx, g.shape[1])[:, ::-1], axis=1)[:, ::-1].ravel())
-            clears.append(c.ravel())
-        out = np.concatenate(blocks).astype(np.int32), np.concatenate(clears).astype(np.int32)
+            ahead += [ahead_boxes(g).ravel(), ahead_boxes(g[::-1])[::-1].ravel()]
+        out = np.concatenate(blocks).astype(np.int32), np.concatenate(ahead).astype(np.int32)
         for a in out:
             a.setflags(write=False)
         return out
+
+    @cached_property
+    def lidar_lists(self) -> tuple[list[int], list[int]]:
+        """:attr:`lidar_frames` as Python lists for the plain-Python lidar (indexing a list is
+        several times faster than a numpy array or memoryview), the first table as run lengths
+        (next blocked cell minus the cell): mostly small ints, which CPython shares."""
+        next_blocked, clear = self.lidar_frames
+        cells = np.concatenate([np.tile(np.arange(n), m) for m, n in
+                                ((self.padded_up.shape[0], self.padded_up.shape[1]),) * 2
+                                + ((self.padded_up.shape[1], self.padded_up.shape[0]),) * 2])
+        return (next_blocked - cells).tolist(), clear.tolist()
 
     @cached_property
     def free_components(self) -> np.ndarray:
@@ -182,6 +195,25 @@ def box_clearance(blocked: np.ndarray, cap: int = 1000) -> np.ndarray:
             break
         out[free] = r
     return out
+
+
+def ahead_boxes(blocked: np.ndarray) -> np.ndarray:
+    """For each cell (i, j), the largest r with blocked[i:i+r+1, j:j+r+1] all free (the box
+    may not stick out of the array); -1 at blocked cells.
+
+    The free square with corner (i, j) has side s = min(free run down from it, free run right
+    from it, 1 + the square at (i+1, j+1)): one vectorised pass per row, bottom to top.
+    """
+    rows, cols = blocked.shape
+    free = ~blocked
+    idx = np.broadcast_to(np.arange(cols), (rows, cols))
+    run_right = np.minimum.accumulate(np.where(blocked, idx, cols)[:, ::-1], axis=1)[:, ::-1] - idx
+    ridx = np.broadcast_to(np.arange(rows)[:, None], (rows, cols))
+    run_down = np.minimum.accumulate(np.where(blocked, ridx, rows)[::-1], axis=0)[::-1] - ridx
+    side = np.minimum(run_right, run_down)
+    for i in range(rows - 2, -1, -1):
+        side[i, :-1] = np.minimum(side[i, :-1], side[i + 1, 1:] + 1)
+    return np.where(free, side - 1, -1).astype(np.int32)
 
 
 def components(free: np.ndarray) -> np.ndarray:

@@ -1,28 +1,31 @@
-"""2-D lidar on an occupancy grid: exact traversal by free runs, batched over all rays.
+"""2-D lidar on an occupancy grid: exact traversal, one table look-up per grid line crossed.
 
 A beam stops where it first enters a blocked cell, so one-cell walls never let a beam through
-at any angle. Each ray is walked along its *major* axis (the one it moves along faster) one
-*line* (row or column of the minor axis) at a time: inside a line it covers a contiguous run of
-cells, from where it enters the line to where it leaves it, and a per-map table of free-run
-lengths (:attr:`sim.grid.OccupancyGrid.free_runs`) says in one look-up whether a blocked cell
-lies in that stretch. A 12 m ray on a 0.1 m grid crosses at most 87 lines, about 45 on
-average, instead of up to 170 cell boundaries, and each costs a few operations.
+at any angle. Each ray is walked along its *major* axis (the one it moves along faster), one
+*line* (row or column across the minor axis) at a time. Within a line the ray covers a
+contiguous stretch of cells, from where it enters the line to where it leaves it; a per-map
+table (:attr:`sim.grid.OccupancyGrid.lidar_frames`) gives the first blocked cell at or after any
+cell along its line, so one look-up says whether the stretch is clear. The tables come in four
+mirrored *frames* (+x, -x, +y, -y), so every ray runs towards increasing cell index. In open
+space a second table, the largest free box ahead of each cell (towards the ray's next lines),
+lets a ray jump over many lines at once. A 12 m beam on a 0.1 m grid costs about five steps.
 
-Two implementations of the same arithmetic, bit for bit:
+Two implementations of the same arithmetic, bit for bit (tests check):
 
-* ``_walk``: numpy, all rays at once, segments in passes (most rays end in the first);
+* ``_walk``: numpy, all rays at once, in rounds (jump, then walk a fixed number of lines;
+  most rays end in the first round);
 * ``_walk_few``: plain Python over floats, for the handful of beams of one robot, where numpy's
   per-call overhead would dominate.
 
-The segment bookkeeping, in grid units of the padded grid (one blocked border cell around the
-map, y up): a ray with minor direction ``dv`` enters the k-th line (k >= 1) at
-``t_k = k dt + tb`` with ``dt = 1 / |dv|`` and ``tb = t_1 - dt``, and starts in line 0 at
-``t_0 = 0``; times are clamped to ``[0, t_cap]`` (``t_cap`` a little over the range). The cells
-of line k are major-axis indices ``int(u + t_k du)`` to ``int(u + t_(k+1) du)``; the line holds
-a blocked cell there exactly when the free run from its entry cell is no longer than the
-stretch. The hit time is ``t_k`` if the entry cell itself is blocked, else the time of crossing
-into the blocked cell's face. Past the border wall indices are garbage, but a ray reaches them
-only after the border (always blocked) has stopped it, so the first hit is unaffected.
+Bookkeeping, in cells of the padded grid (one blocked border cell around the map, y up): a ray
+with minor direction ``dv`` enters its k-th line (k >= 1) at ``t_k = k dt + tb`` with
+``dt = 1 / |dv|`` and ``tb = t_1 - dt``, and starts in line 0 at ``t_0 = 0``; times are clamped
+to ``t_cap``, a little over the range. Line k holds cells ``int(u + t_k du)`` to
+``int(u + t_(k+1) du)`` (``u`` the mirrored major coordinate, ``du > 0``), and the hit time is
+``t_k`` if its entry cell is blocked, else the time the ray crosses into the blocked cell's
+face. Every time is a function of the line number alone, so skipping clear lines changes no
+result. Past the border wall indices are garbage, but a ray gets there only after the border
+(always blocked) has stopped it, so the first hit is unaffected.
 """
 from __future__ import annotations
 
@@ -33,10 +36,9 @@ import numpy as np
 from sim.grid import OccupancyGrid
 
 _TINY = 1e-300  # |dv| floor: an axis-parallel ray crosses no line, but stays finite arithmetic
-JUMP_FIRST = False
 FEW_RAYS = 32  # up to this many rays per call, Lidar.ranges walks them in plain Python
-FIRST_PASS = 12  # lines per ray walked in the first numpy round, from the start
-LATER = 24  # lines per ray walked in each later round, after a jump over open space
+FIRST_PASS = 10  # lines per ray walked in the first numpy round (after a jump over open space)
+LATER = 24  # lines per ray walked in each later round (after another jump)
 
 
 @dataclass(frozen=True)
@@ -120,31 +122,32 @@ def _walk(grid: OccupancyGrid, pos: np.ndarray, d: np.ndarray, t_max: float, chu
     tb = np.where(vpos, 1.0 - frac, frac) * dt - dt
     inv = 1.0 / (dt * du)  # lines per cell of major travel (<= 1)
     lstep = np.where(vpos, length, -length)
-    line = (2 * ~horiz + ~upos) * size + fv.astype(np.intp) * length  # flat index of line 0
+    frame = 2 * ~horiz + ~upos
+    line = frame * size + fv.astype(np.intp) * length  # flat index of line 0 in next_blocked
+    ahead = (frame + ~vpos) * size  # offset of the same cell in the box table (lines going -v: + size)
     # Per-ray state, stacked so that dropping finished rays is two fancy-index calls.
     fs = np.stack([u, du, dt, tb, inv, np.zeros(n)])  # j (last row): current line, as a float
-    ints = np.stack([np.arange(n), lstep, line, u.astype(np.intp)])  # ray, step, line, entry cell
+    ints = np.stack([np.arange(n), lstep, line, u.astype(np.intp), ahead])  # ray, step, line, entry cell, box offset
     out = np.full(n, t_max)
-    jump = JUMP_FIRST  # the first round walks from the start (short beams end in it)
     while True:
         u, du, dt, tb, inv, j = fs
-        idx, lstep, line, cell = ints
-        if jump:
-            # 1. Jump: every cell within Chebyshev distance cl of the entry cell is free, so
-            #    the next m lines are clear if the ray moves at most cl cells along its line.
-            cl = clear.take(line + cell)
-            m = (np.maximum(cl - 1, 0) * inv).astype(np.intp)
-            tj = np.minimum((j + m) * dt + tb, t_cap)
-            np.maximum(tj, 0.0, out=tj)  # rays with m = 0 (not jumping): keeps the cast finite
-            cj = (tj * du + u).astype(np.intp)
-            ok = (m >= 1) & (cj - cell <= cl)
-            m *= ok
-            j += m
-            line += m * lstep
-            cell[:] = np.where(ok, cj, cell)
+        idx, lstep, line, cell, ahead = ints
+        # 1. Jump: the box of cl + 1 cells from the entry cell on, ahead along the line and
+        #    towards the next lines, is free: the next m lines are clear if the ray moves at
+        #    most cl cells along its line meanwhile (and m <= cl, as inv <= 1).
+        cl = clear.take(line + ahead + cell)
+        m = (np.maximum(cl, 0) * inv).astype(np.intp)
+        tj = np.minimum((j + m) * dt + tb, t_cap)
+        np.maximum(tj, 0.0, out=tj)  # rays with m = 0 (not jumping): keeps the cast finite
+        cj = (tj * du + u).astype(np.intp)
+        ok = (m >= 1) & (cj - cell <= cl)
+        m *= ok
+        j += m
+        line += m * lstep
+        cell[:] = np.where(ok, cj, cell)
         # 2. Walk the next `chunk` lines: line k holds cells[k] .. cells[k + 1].
         steps = np.arange(chunk + 1, dtype=np.float64)[:, None]
-        t = (steps + j if jump else steps) * dt + tb  # [chunk + 1, rays]: entry time of each line
+        t = (steps + j) * dt + tb  # [chunk + 1, rays]: entry time of each line
         np.maximum(t[0], 0.0, out=t[0])  # line 0 is entered at t = 0 (later lines at t > 0)
         np.minimum(t, t_cap, out=t)
         cells = (t * du + u).astype(np.intp)
@@ -164,42 +167,55 @@ def _walk(grid: OccupancyGrid, pos: np.ndarray, d: np.ndarray, t_max: float, chu
         cell[:] = cells[-1]
         if not go.all():
             fs, ints = fs[:, go], ints[:, go]
-        jump, chunk = True, LATER
+        chunk = LATER
 
 
-def _walk_few(next_blocked, clear, rows: int, cols: int, px: float, py: float, dxs, dys, t_max: float) -> list[float]:
+def _walk_few(runs, clear, rows: int, cols: int, px: float, py: float, dxs, dys, t_max: float) -> list[float]:
     """``_walk`` for one position and a few directions, in plain Python, with the same
-    arithmetic in the same order (so the same floats). ``next_blocked`` and ``clear`` index
-    like :attr:`sim.grid.OccupancyGrid.lidar_frames` (lists or memoryviews)."""
+    arithmetic in the same order (so the same floats). ``runs`` (the next blocked cell minus
+    the cell: free cells up to it) and ``clear`` (the box table) are lists indexed like
+    :attr:`sim.grid.OccupancyGrid.lidar_frames`. Written for CPython's speed: no calls in the
+    loop, plain comparisons instead of abs()."""
     size = rows * cols
     t_cap = t_max + 2.0
-    px = min(max(px, 1e-9), cols - 1e-9)
-    py = min(max(py, 1e-9), rows - 1e-9)
+    px = 1e-9 if px < 1e-9 else (cols - 1e-9 if px > cols - 1e-9 else px)
+    py = 1e-9 if py < 1e-9 else (rows - 1e-9 if py > rows - 1e-9 else py)
     out = []
     for dx, dy in zip(dxs, dys):
-        if abs(dx) >= abs(dy):
-            u, v, du, dv, length, frame = px, py, dx, dy, cols, 0
+        adx = dx if dx >= 0.0 else -dx
+        ady = dy if dy >= 0.0 else -dy
+        if adx >= ady:
+            if dx > 0:
+                u, du, line = px, adx, 0
+            else:
+                u, du, line = cols - px, adx, size
+            v, dv, adv, length = py, dy, ady, cols
         else:
-            u, v, du, dv, length, frame = py, px, dy, dx, rows, 2
-        if du > 0:
-            du = abs(du)
-        else:
-            u, du, frame = length - u, abs(du), frame + 1
+            if dy > 0:
+                u, du, line = py, ady, 2 * size
+            else:
+                u, du, line = rows - py, ady, 3 * size
+            v, dv, adv, length = px, dx, adx, rows
         fv = int(v)  # v > 0: int() is floor
-        adv = abs(dv)
         dt = 1.0 / (adv if adv > _TINY else _TINY)
         frac = v - fv
-        tb = ((1.0 - frac) if dv > 0 else frac) * dt - dt
+        if dv > 0:
+            tb = (1.0 - frac) * dt - dt
+            lstep = length
+            ahead = line
+        else:
+            tb = frac * dt - dt
+            lstep = -length
+            ahead = line + size
         inv = 1.0 / (dt * du)
-        lstep = length if dv > 0 else -length
-        line = frame * size + fv * length
+        line += fv * length
         c = int(u)
         t_in = 0.0
         j = 0
         while True:
-            cl = clear[line + c]
-            if cl >= 2:
-                m = int((cl - 1) * inv)
+            cl = clear[line + ahead + c]
+            if cl >= 1:
+                m = int(cl * inv)
                 if m >= 1:
                     tj = (j + m) * dt + tb
                     if tj > t_cap:
@@ -210,24 +226,26 @@ def _walk_few(next_blocked, clear, rows: int, cols: int, px: float, py: float, d
                             out.append(t_max)
                             break
                         j += m
-                        c, t_in = cj, tj
+                        c = cj
+                        t_in = tj
                         line += m * lstep
                         continue
-            t_out = (j + 1) * dt + tb
+            j += 1
+            t_out = j * dt + tb
             if t_out > t_cap:
                 t_out = t_cap
             c2 = int(t_out * du + u)
-            b = next_blocked[line + c]
-            if b <= c2:
-                t = t_in if b == c else (b - u) / du
+            run = runs[line + c]
+            if run <= c2 - c:
+                t = t_in if run == 0 else (c + run - u) / du
                 out.append(t if t < t_max else t_max)
                 break
             if t_out >= t_max:
                 out.append(t_max)
                 break
-            c, t_in = c2, t_out
+            c = c2
+            t_in = t_out
             line += lstep
-            j += 1
     return out
 
 
@@ -241,7 +259,7 @@ class Lidar:
         self.angles = config.angles
         self._cos, self._sin = np.cos(self.angles), np.sin(self.angles)
         self._cos_list, self._sin_list = self._cos.tolist(), self._sin.tolist()
-        self._next_blocked, self._clear = (memoryview(a) for a in grid.lidar_frames)
+        self._runs, self._clear = grid.lidar_lists
         self._rows, self._cols = grid.padded_up.shape
         self._t_max = config.max_range / grid.resolution
 
@@ -271,7 +289,7 @@ class Lidar:
         py = (y - grid.origin[1]) / res + 1.0
         dxs = [cos_th * ca - sin_th * sa for ca, sa in zip(self._cos_list, self._sin_list)]
         dys = [sin_th * ca + cos_th * sa for ca, sa in zip(self._cos_list, self._sin_list)]
-        r = _walk_few(self._next_blocked, self._clear, self._rows, self._cols, px, py, dxs, dys, self._t_max)
+        r = _walk_few(self._runs, self._clear, self._rows, self._cols, px, py, dxs, dys, self._t_max)
         return [v * res for v in r]
 
     def add_noise(self, ranges: np.ndarray, noise: np.ndarray) -> np.ndarray:
