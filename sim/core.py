@@ -187,18 +187,21 @@ class NavCore:
         """Advance robots ``ids`` (default all) by one sample under ``action`` [len(ids), 2]."""
         if ids is None:
             ids = self._rows
-        v, w = command(np.asarray(action, dtype=np.float64).reshape(len(ids), 2), self.robot)
+        noise = self._draw_noise(ids)
+        if len(ids) == self.n:  # every robot (ids ascending): slices index faster than arrays
+            ids = slice(None)
+        v, w = command(np.asarray(action, dtype=np.float64).reshape(-1, 2), self.robot)
         pose = move(self.pose[ids], v, w, self.robot.dt)
         self.pose[ids] = pose
         self.path_length[ids] += v * self.robot.dt
         self.steps[ids] += 1
-        readings = self.lidar.add_noise(self.lidar.ranges(pose), self._draw_noise(ids))
+        readings = self.lidar.add_noise(self.lidar.ranges(pose), noise)
         self.readings[ids] = readings
         collision = (readings.min(1) <= self.robot.collision_range) | ~self.grid.contains(pose[:, 0], pose[:, 1])
         if self.robot.body_radius > 0:
             collision |= body_hits(self.grid, pose[:, :2], self.robot.body_radius)
         self.collision[ids] = collision
-        before = self.signals["goal_distance"][ids]
+        before = self.signals["goal_distance"][ids].copy()  # ids may be a slice (a view)
         self._update_signals(ids, v, w, collision.astype(np.float64))
         if self.task == "goal":
             self.signals["progress"][ids] = before - self.signals["goal_distance"][ids]
