@@ -19,8 +19,9 @@ Two implementations of the same arithmetic, bit for bit (tests check):
 
 Bookkeeping, in cells of the padded grid (one blocked border cell around the map, y up): a ray
 with minor direction ``dv`` enters its k-th line (k >= 1) at ``t_k = k dt + tb`` with
-``dt = 1 / |dv|`` and ``tb = t_1 - dt``, and starts in line 0 at ``t_0 = 0``; times are clamped
-to ``t_cap``, a little over the range. Line k holds cells ``int(u + t_k du)`` to
+``dt = 1 / |dv|`` and ``tb = t_1 - dt``, and starts in line 0 at ``t_0 = 0`` (``t_1`` and ``dt``
+capped at ``t_cap``, a little over the range, which keeps every time small and changes nothing
+within range). Line k holds cells ``int(u + t_k du)`` to
 ``int(u + t_(k+1) du)`` (``u`` the mirrored major coordinate, ``du > 0``), and the hit time is
 ``t_k`` if its entry cell is blocked, else the time the ray crosses into the blocked cell's
 face. Every time is a function of the line number alone, so skipping clear lines changes no
@@ -84,10 +85,9 @@ def cast_rays(grid: OccupancyGrid, x, y, angle, max_range: float, chunk: int | N
     return _walk(grid, pos, d, max_range / res, chunk).reshape(x.shape) * res
 
 
-def _limits(t_max: float) -> tuple[float, int]:
-    """(t_cap, lines): times are clamped to t_cap > t_max, and ``lines`` lines always reach
-    past t_max (a line takes dt >= sqrt 2 cells of travel, since |dv| <= 1 / sqrt 2)."""
-    return t_max + 2.0, int(np.ceil(t_max / np.sqrt(2.0))) + 3
+def _t_cap(t_max: float) -> float:
+    """The cap on a ray's first line crossing and line spacing: a little past the range."""
+    return t_max + 2.0
 
 
 def _frames(grid: OccupancyGrid):
@@ -103,7 +103,7 @@ def _walk(grid: OccupancyGrid, pos: np.ndarray, d: np.ndarray, t_max: float, chu
     rows, cols, next_blocked, clear = _frames(grid)
     size = rows * cols
     n = pos.shape[1]
-    t_cap, lines = _limits(t_max)
+    t_cap = _t_cap(t_max)
     chunk = max(1, int(chunk or FIRST_PASS))
     # Positions off the padded grid are beyond the wall around the map: clamp onto that wall.
     pos = np.minimum(np.maximum(pos, 1e-9), np.array([[cols - 1e-9], [rows - 1e-9]]))
@@ -119,15 +119,20 @@ def _walk(grid: OccupancyGrid, pos: np.ndarray, d: np.ndarray, t_max: float, chu
     dt = 1.0 / np.maximum(np.abs(dv), _TINY)
     frac = p[1] - fv
     vpos = dv > 0
-    tb = np.where(vpos, 1.0 - frac, frac) * dt - dt
+    # Times past t_cap need not be exact: capping the first crossing and the spacing keeps
+    # every time finite and small (a capped ray's line 2 lies past the range) with no clamping.
+    t1 = np.minimum(np.where(vpos, 1.0 - frac, frac) * dt, t_cap)
+    dt = np.minimum(dt, t_cap)
+    tb = t1 - dt
     inv = 1.0 / (dt * du)  # lines per cell of major travel (<= 1)
     lstep = np.where(vpos, length, -length)
     frame = 2 * ~horiz + ~upos
     line = frame * size + fv.astype(np.intp) * length  # flat index of line 0 in next_blocked
+    # int32 index arithmetic (tables are far below 2^31 entries): half the memory traffic.
     ahead = (frame + ~vpos) * size  # offset of the same cell in the box table (lines going -v: + size)
     # Per-ray state, stacked so that dropping finished rays is two fancy-index calls.
     fs = np.stack([u, du, dt, tb, inv, np.zeros(n)])  # j (last row): current line, as a float
-    ints = np.stack([np.arange(n), lstep, line, u.astype(np.intp), ahead])  # ray, step, line, entry cell, box offset
+    ints = np.stack([np.arange(n), lstep, line, u.astype(np.intp), ahead]).astype(np.int32)  # ray, step, line, entry cell, box offset
     out = np.full(n, t_max)
     while True:
         u, du, dt, tb, inv, j = fs
@@ -137,9 +142,8 @@ def _walk(grid: OccupancyGrid, pos: np.ndarray, d: np.ndarray, t_max: float, chu
         #    most cl cells along its line meanwhile (and m <= cl, as inv <= 1).
         cl = clear.take(line + ahead + cell)
         m = (np.maximum(cl, 0) * inv).astype(np.intp)
-        tj = np.minimum((j + m) * dt + tb, t_cap)
-        np.maximum(tj, 0.0, out=tj)  # rays with m = 0 (not jumping): keeps the cast finite
-        cj = (tj * du + u).astype(np.intp)
+        tj = (j + m) * dt + tb
+        cj = (tj * du + u).astype(np.int32)
         ok = (m >= 1) & (cj - cell <= cl)
         m *= ok
         j += m
@@ -149,9 +153,8 @@ def _walk(grid: OccupancyGrid, pos: np.ndarray, d: np.ndarray, t_max: float, chu
         steps = np.arange(chunk + 1, dtype=np.float64)[:, None]
         t = (steps + j) * dt + tb  # [chunk + 1, rays]: entry time of each line
         np.maximum(t[0], 0.0, out=t[0])  # line 0 is entered at t = 0 (later lines at t > 0)
-        np.minimum(t, t_cap, out=t)
-        cells = (t * du + u).astype(np.intp)
-        nb = next_blocked.take((steps[:-1].astype(np.intp) * lstep + line) + cells[:-1], mode="clip")
+        cells = (t * du + u).astype(np.int32)
+        nb = next_blocked.take((steps[:-1].astype(np.int32) * lstep + line) + cells[:-1], mode="clip")
         hit = nb <= cells[1:]
         w = len(idx)
         at = hit.argmax(0) * w + np.arange(w)  # flat index of each ray's first hit line
@@ -177,7 +180,7 @@ def _walk_few(runs, clear, rows: int, cols: int, px: float, py: float, dxs, dys,
     :attr:`sim.grid.OccupancyGrid.lidar_frames`. Written for CPython's speed: no calls in the
     loop, plain comparisons instead of abs()."""
     size = rows * cols
-    t_cap = t_max + 2.0
+    t_cap = _t_cap(t_max)
     px = 1e-9 if px < 1e-9 else (cols - 1e-9 if px > cols - 1e-9 else px)
     py = 1e-9 if py < 1e-9 else (rows - 1e-9 if py > rows - 1e-9 else py)
     out = []
@@ -200,13 +203,18 @@ def _walk_few(runs, clear, rows: int, cols: int, px: float, py: float, dxs, dys,
         dt = 1.0 / (adv if adv > _TINY else _TINY)
         frac = v - fv
         if dv > 0:
-            tb = (1.0 - frac) * dt - dt
+            t1 = (1.0 - frac) * dt
             lstep = length
             ahead = line
         else:
-            tb = frac * dt - dt
+            t1 = frac * dt
             lstep = -length
             ahead = line + size
+        if t1 > t_cap:
+            t1 = t_cap
+        if dt > t_cap:
+            dt = t_cap
+        tb = t1 - dt
         inv = 1.0 / (dt * du)
         line += fv * length
         c = int(u)
@@ -218,8 +226,6 @@ def _walk_few(runs, clear, rows: int, cols: int, px: float, py: float, dxs, dys,
                 m = int(cl * inv)
                 if m >= 1:
                     tj = (j + m) * dt + tb
-                    if tj > t_cap:
-                        tj = t_cap
                     cj = int(tj * du + u)
                     if cj - c <= cl:
                         if tj >= t_max:
@@ -232,8 +238,6 @@ def _walk_few(runs, clear, rows: int, cols: int, px: float, py: float, dxs, dys,
                         continue
             j += 1
             t_out = j * dt + tb
-            if t_out > t_cap:
-                t_out = t_cap
             c2 = int(t_out * du + u)
             run = runs[line + c]
             if run <= c2 - c:
