@@ -165,6 +165,12 @@ def _walk(grid: OccupancyGrid, pos: np.ndarray, d: np.ndarray, t_max: float, chu
         go = ~found & (t[-1] < t_max)
         if not go.any():
             return out
+        if go.sum() <= FEW_RAYS:  # a few long beams left: plain Python beats another numpy round
+            rest = idx[go]
+            runs, boxes = grid.lidar_lists
+            out[rest] = _walk_few(runs, boxes, rows, cols, pos[0, rest].tolist(), pos[1, rest].tolist(),
+                                  d[0, rest].tolist(), d[1, rest].tolist(), t_max)
+            return out
         j += chunk
         line += chunk * lstep
         cell[:] = cells[-1]
@@ -173,18 +179,18 @@ def _walk(grid: OccupancyGrid, pos: np.ndarray, d: np.ndarray, t_max: float, chu
         chunk = LATER
 
 
-def _walk_few(runs, clear, rows: int, cols: int, px: float, py: float, dxs, dys, t_max: float) -> list[float]:
-    """``_walk`` for one position and a few directions, in plain Python, with the same
+def _walk_few(runs, clear, rows: int, cols: int, pxs, pys, dxs, dys, t_max: float) -> list[float]:
+    """``_walk`` for a few rays (lists of positions and directions), in plain Python, with the same
     arithmetic in the same order (so the same floats). ``runs`` (the next blocked cell minus
     the cell: free cells up to it) and ``clear`` (the box table) are lists indexed like
     :attr:`sim.grid.OccupancyGrid.lidar_frames`. Written for CPython's speed: no calls in the
     loop, plain comparisons instead of abs()."""
     size = rows * cols
     t_cap = _t_cap(t_max)
-    px = 1e-9 if px < 1e-9 else (cols - 1e-9 if px > cols - 1e-9 else px)
-    py = 1e-9 if py < 1e-9 else (rows - 1e-9 if py > rows - 1e-9 else py)
     out = []
-    for dx, dy in zip(dxs, dys):
+    for px, py, dx, dy in zip(pxs, pys, dxs, dys):
+        px = 1e-9 if px < 1e-9 else (cols - 1e-9 if px > cols - 1e-9 else px)
+        py = 1e-9 if py < 1e-9 else (rows - 1e-9 if py > rows - 1e-9 else py)
         adx = dx if dx >= 0.0 else -dx
         ady = dy if dy >= 0.0 else -dy
         if adx >= ady:
@@ -293,7 +299,8 @@ class Lidar:
         py = (y - grid.origin[1]) / res + 1.0
         dxs = [cos_th * ca - sin_th * sa for ca, sa in zip(self._cos_list, self._sin_list)]
         dys = [sin_th * ca + cos_th * sa for ca, sa in zip(self._cos_list, self._sin_list)]
-        r = _walk_few(self._runs, self._clear, self._rows, self._cols, px, py, dxs, dys, self._t_max)
+        beams = len(dxs)
+        r = _walk_few(self._runs, self._clear, self._rows, self._cols, [px] * beams, [py] * beams, dxs, dys, self._t_max)
         return [v * res for v in r]
 
     def add_noise(self, ranges: np.ndarray, noise: np.ndarray) -> np.ndarray:

@@ -114,6 +114,26 @@ def _compare_with_reference(grid, n, seed):
         np.testing.assert_allclose(cast_rays(grid, x, y, ang, 12.0, chunk), ref, atol=1e-9)
 
 
+@pytest.mark.parametrize("name", ["simple", "office", "random:3", pytest.param(str(WILLOW), marks=needs_shared_maps, id="willow")])
+def test_python_walk_equals_numpy_walk_bit_for_bit(name):
+    # One robot's scan runs in plain Python, batches in numpy: the same floats, and exact.
+    grid = load_map(name)
+    rng = np.random.default_rng(6)
+    n = 300
+    cells = grid.free_cells[rng.integers(len(grid.free_cells), size=n)]
+    x, y = grid.cell_to_world(cells[:, 0], cells[:, 1])
+    pose = np.stack([x + rng.uniform(-0.5, 0.5, n) * grid.resolution, y, rng.uniform(-np.pi, np.pi, n)], 1)
+    pose[:16, 2] = np.arange(16) * np.pi / 8 - np.pi  # beams along the axes and diagonals too
+    lidar = Lidar(grid, LidarConfig(max_range=15.0))
+    batched = lidar.ranges(pose)
+    one = np.array([lidar.ranges_one(px, py, np.cos(th), np.sin(th)) for px, py, th in pose])
+    np.testing.assert_array_equal(one, batched)
+    np.testing.assert_array_equal(lidar.ranges(pose[:2]), batched[:2])  # the few-rays path
+    ang = (pose[:12, 2:3] + lidar.angles).ravel()
+    ref = slab_reference(grid, np.repeat(pose[:12, 0], 7), np.repeat(pose[:12, 1], 7), ang, 15.0)
+    np.testing.assert_allclose(one[:12].ravel(), ref, atol=1e-9)
+
+
 def test_box_clearance_is_the_largest_free_box():
     rng = np.random.default_rng(4)
     blocked = rng.random((25, 30)) < 0.08
