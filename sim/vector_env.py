@@ -70,6 +70,8 @@ class NavVectorEnv(VectorEnv):
             going = np.flatnonzero(~self._needs_reset)
             if going.size:
                 core.step(actions[going], going)
+        elif self.num_envs == 1:  # one robot: the float path (the same arithmetic, bit for bit)
+            core.step_one(*actions[0].tolist())
         else:
             core.step(actions, self._all)
         reward = self.reward_function(core.signals)

@@ -26,9 +26,10 @@ def test_make_vec_gives_the_native_env_with_next_step_autoreset():
     assert env.unwrapped.core.max_episode_steps == 1000  # from the registration
 
 
+@pytest.mark.parametrize("n", [1, 3])  # N = 1 steps on floats, N > 1 in numpy: both equal
 @pytest.mark.parametrize("env_id", ["fuzzynav/Avoid-v0", "fuzzynav/Goal-v0"])
-def test_vector_env_equals_single_envs_with_the_same_seeds(env_id):
-    n, steps, seed = 3, 120, 10
+def test_vector_env_equals_single_envs_with_the_same_seeds(env_id, n):
+    steps, seed = 120, 10
     kw = dict(map="simple", episode_steps=40)  # short episodes: exercise autoreset too
     venv = make_vec(env_id, n, **kw)
     # The reference: gymnasium's own SyncVectorEnv over single envs (same autoreset rule).
