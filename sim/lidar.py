@@ -38,6 +38,7 @@ from sim.grid import OccupancyGrid
 
 _TINY = 1e-300  # |dv| floor: an axis-parallel ray crosses no line, but stays finite arithmetic
 FEW_RAYS = 32  # up to this many rays per call, Lidar.ranges walks them in plain Python
+TAIL_RAYS = 8  # when a numpy round leaves this few rays going, they finish in plain Python
 FIRST_PASS = 10  # lines per ray walked in the first numpy round (after a jump over open space)
 LATER = 24  # lines per ray walked in each later round (after another jump)
 
@@ -165,7 +166,7 @@ def _walk(grid: OccupancyGrid, pos: np.ndarray, d: np.ndarray, t_max: float, chu
         go = ~found & (t[-1] < t_max)
         if not go.any():
             return out
-        if go.sum() <= FEW_RAYS:  # a few long beams left: plain Python beats another numpy round
+        if go.sum() <= TAIL_RAYS:  # a few long beams left: plain Python beats another numpy round
             rest = idx[go]
             runs, boxes = grid.lidar_lists
             out[rest] = _walk_few(runs, boxes, rows, cols, pos[0, rest].tolist(), pos[1, rest].tolist(),
