@@ -66,6 +66,30 @@ def vector_env_rate(map_spec, rulebook, n, steps, rounds):
     return best_rate(run, steps * n, rounds)
 
 
+def reward_call_us(rulebook, batch, rounds, calls=2000):
+    """Microseconds per reward evaluation for `batch` robots, through sim.reward as the envs
+    call it (one robot: RewardFunction.one; a batch: one kernel call on [batch, k])."""
+    from sim.core import SIGNALS
+    from sim.reward import RewardFunction
+
+    rf = RewardFunction(str(rulebook), tuple(SIGNALS))
+    rng = np.random.default_rng(0)
+    signals = {name: rng.uniform(0.0, 0.3, batch) for name in SIGNALS}
+    if batch == 1:
+        one = {name: float(v[0]) for name, v in signals.items()}
+
+        def run():
+            for _ in range(calls):
+                rf.one(one)
+    else:
+        calls = max(20, calls // 20)
+
+        def run():
+            for _ in range(calls):
+                rf(signals)
+    return 1e6 / best_rate(run, calls, rounds)
+
+
 def start_poses(grid, n, seed=0):
     rng = np.random.default_rng(seed)
     cells = grid.free_cells[rng.integers(len(grid.free_cells), size=n)]
@@ -163,12 +187,18 @@ def main(argv=None):
             rows.append((label, "IR-SIM lidar2d, 7 beams, one scan per call", ir, "scans/s", note))
             rows.append((label, "ours (one scan per call) / IR-SIM", ours1 / ir, "x", ">= 100x"))
             rows.append((label, "ours (256 per call) / IR-SIM", ours256 / ir, "x", ">= 100x"))
+    # Where the fuzzy reward's cost comes from: one reward call, as the envs make it.
+    for b in (1, 256):
+        costs = {name: reward_call_us(rb, b, rounds) for name, rb in (("paper.fz", paper), ("constant.fz", constant))}
+        for name, us in costs.items():
+            rows.append(("any", f"reward call (sim.reward + rulebook kernel), {name}, {b} robot(s)", us, "us/call",
+                         "the fuzzy reward's cost is the kernel's"))
     print(f"sim benchmark, numpy {np.__version__}, gymnasium {gym.__version__}, cpu affinity {sorted(os.sched_getaffinity(0))}")
     print()
     print("| map | measure | value | unit | target / note |")
     print("|---|---|---:|---|---|")
     for label, what, value, unit, note in rows:
-        shown = "n/a" if value != value else (f"{value:,.1f}" if unit in ("%", "x") else f"{value:,.0f}")
+        shown = "n/a" if value != value else (f"{value:,.1f}" if unit in ("%", "x", "us/call") else f"{value:,.0f}")
         print(f"| {label} | {what} | {shown} | {unit} | {note} |")
 
 

@@ -140,8 +140,9 @@ class NavCore:
 
     def _init_components(self, free):
         """Goals must be reachable: per free cell its 4-connected component of free space
-        (:attr:`OccupancyGrid.free_components`), each component's cells, and whether it holds
-        a cell whose centre has start_clearance all around (some goal point exists there)."""
+        (:attr:`OccupancyGrid.free_components`), each component's cells, and those of its
+        cells that are start_clearance from every blocked cell throughout (a component without
+        one takes no Goal start)."""
         grid = self.grid
         label = grid.free_components[free[:, 0], free[:, 1]]
         roots, comp = np.unique(label, return_inverse=True)
@@ -149,18 +150,23 @@ class NavCore:
         order = np.argsort(comp, kind="stable")
         bounds = np.searchsorted(comp[order], np.arange(len(roots) + 1))
         self._comp_cells = [order[bounds[c]:bounds[c + 1]] for c in range(len(roots))]
-        # Box clearance c: every blocked cell is >= (c + 0.5) cells from the centre.
-        need = self.robot.start_clearance / grid.resolution - 0.5
+        # Box clearance c: every blocked cell is >= c cells from any point of the cell, so with
+        # c >= start_clearance / resolution the whole cell is a valid goal area.
+        full = int(np.ceil(self.robot.start_clearance / grid.resolution - 1e-9))
         clearance = grid.clearance_up[::-1][1:-1, 1:-1][free[:, 0], free[:, 1]]
-        self._goal_capable = np.bincount(comp, weights=clearance >= need, minlength=len(roots)) > 0
+        self._roomy_cells = [cells[clearance[cells] >= full] for cells in self._comp_cells]
+        self._goal_capable = np.array([len(cells) > 0 for cells in self._roomy_cells])
 
     def _sample_goals(self, ids, start, start_cell):
         """A point in the start's connected component of free space (so a path exists), with
         start clearance around it, at least min_goal_distance from the start."""
         goals = np.zeros((len(ids), 2))
         for j, i in enumerate(ids):
-            cells = self._comp_cells[self._comp_of_free[start_cell[j]]]
-            for _ in range(1000):
+            comp = self._comp_of_free[start_cell[j]]
+            for attempt in range(1000):
+                # Uniform over the component's valid points; should they be rare (a big
+                # component with little room), draw from its cells that are valid throughout.
+                cells = self._comp_cells[comp] if attempt < 64 else self._roomy_cells[comp]
                 xy = self._candidates(i, 16, cells)[0][:, :2]
                 clear = ~body_hits(self.grid, xy, self.robot.start_clearance)
                 far = np.hypot(*(xy - start[j, :2]).T) >= self.min_goal_distance

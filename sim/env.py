@@ -70,8 +70,9 @@ class NavEnv(gym.Env):
     ## Starting State
 
     A pose uniform over the free area and heading, resampled until every beam reads >= 0.5 m
-    (noise-free). Goal: a goal uniform over free points at least 0.5 m from any blocked cell and
-    at least 1 m from the start.
+    (noise-free). Goal: a goal uniform over the free points of the start's connected free space
+    (4-connected cells, so a path exists for a point robot) at least 0.5 m from any blocked cell
+    and at least 1 m from the start; Goal starts only where such a point exists.
 
     ## Episode End
 
