@@ -68,6 +68,10 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--out", type=Path, help="where to write results (default: the run directory)")
     evaluate.add_argument("--threads", type=int, default=1, help="torch intra-op threads (default 1)")
     evaluate.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    from agents.experiment.command import add_parser as add_experiment  # its own errors and exit codes
+
+    add_experiment(commands)
     return parser
 
 
@@ -95,6 +99,8 @@ def _env_options(parser: argparse.ArgumentParser) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.command == "experiment":
+        return args.handler(args)
     try:
         if args.command == "train":
             return run_train(args)

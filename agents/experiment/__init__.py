@@ -1,0 +1,8 @@
+"""`fuzzynav experiment`: the paper's comparison as data, run over seeds.
+
+spec (experiment YAML -> validated Spec, profiles merged) -> plan (the trainings and evaluations
+to do, each with a fixed directory) -> executors (local spawn processes or Ray tasks; they only
+run what they are given) -> runner (train / evaluate one item in-process, reusing finished ones)
+-> results (mean and Student-t 95 % CI over seeds, next to the paper; reward cost per step)
+-> pictures. `experiment.main` ties them together for the CLI.
+"""

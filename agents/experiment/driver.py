@@ -1,0 +1,123 @@
+"""The one code path that decides what runs: every training first, each training's evaluations
+as soon as it finishes, then the table and the pictures. The executor only runs items.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, wait
+from pathlib import Path
+
+from agents import rundir
+from agents.envs import TASK_ENV_IDS, make_envs
+from agents.experiment import results
+from agents.experiment.plan import TrainingRun, make_plan
+from agents.experiment.runner import RunFailed, RunInterrupted, evaluate_one, train_one
+from agents.experiment.spec import Spec
+
+
+class ExperimentFailed(RuntimeError):
+    """Some items failed (each already reported on its own line)."""
+
+
+def _say(text: str) -> None:
+    print(f"fuzzynav experiment: {text}", file=sys.stderr, flush=True)
+
+
+def check_inputs(spec: Spec) -> None:
+    """Fail before any work: every rulebook must compile into the env, every map must load."""
+    env_id = TASK_ENV_IDS[spec.training.task]
+    first = next(iter(spec.rulebooks.values())).path
+    for entry in spec.rulebooks.values():
+        make_envs(env_id, 1, {"map": spec.training.map, "rulebook": str(entry.path)}).close()
+    for m in spec.evaluation.maps.values():
+        make_envs(env_id, 1, {"map": m.map, "rulebook": str(first)}).close()
+
+
+def run_experiment(spec: Spec, out: Path, executor, *, measure_cost: bool = True, pictures: bool = True) -> dict:
+    start = time.perf_counter()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    check_inputs(spec)
+    plan = make_plan(spec, out)
+    total = len(plan.trainings) + len(plan.evaluations)
+    _say(f"{len(plan.trainings)} trainings and {len(plan.evaluations)} evaluations on {executor.workers} {executor.name} workers; results in {out}")
+
+    futures = {executor.submit(train_one, t): t for t in plan.trainings}
+    trained, evaluated, failures = [], [], []
+    finished = 0
+    try:
+        while futures:
+            done, _ = wait(list(futures), return_when=FIRST_COMPLETED)
+            for future in done:
+                item = futures.pop(future)
+                finished += 1
+                try:
+                    result = future.result()
+                except Exception as error:
+                    cause = getattr(error, "cause", error)  # Ray wraps a task's exception
+                    if isinstance(cause, RunInterrupted):
+                        raise KeyboardInterrupt from None
+                    message = str(cause) if isinstance(cause, RunFailed) else f"{item.id}: {type(cause).__name__}: {cause}"
+                    failures.append(message)
+                    _say(f"[{finished}/{total}] FAILED {message.splitlines()[0]}")
+                    continue
+                _say(f"[{finished}/{total}] {item.id}: {_describe(result)}")
+                if isinstance(item, TrainingRun):
+                    trained.append(result)
+                    for evaluation in plan.evaluations_of(item):
+                        futures[executor.submit(evaluate_one, evaluation)] = evaluation
+                else:
+                    evaluated.append(result)
+    except KeyboardInterrupt:
+        executor.shutdown(cancel=True)
+        raise
+    executor.shutdown()
+    if failures:
+        raise ExperimentFailed(f"{len(failures)} of {total} runs failed (first: {failures[0].splitlines()[0]}); rerun to retry them")
+
+    cells = results.aggregate(spec, evaluated)
+    trained.sort(key=lambda t: (list(spec.rulebooks).index(t["rulebook"]), t["seed"]))
+    cost = results.reward_cost(spec) if measure_cost else None
+    wall = time.perf_counter() - start
+    report = {
+        "experiment": spec.name,
+        "profile": spec.profile,
+        "source": str(spec.source),
+        "seeds": list(spec.seeds),
+        "tasks_per_map": spec.evaluation.tasks,
+        "maps": {name: m.map for name, m in spec.evaluation.maps.items()},
+        "cells": cells,
+        "trainings": [{k: v for k, v in t.items() if k != "fingerprint"} for t in trained],
+        "evaluations": sorted(
+            ({k: v for k, v in e.items() if k != "fingerprint"} for e in evaluated),
+            key=lambda e: (e["rulebook"], e["seed"], e["map"]),
+        ),
+        "reward_cost": cost,
+        "wall_time_s": wall,
+    }
+    if pictures:
+        from agents.experiment import pictures as drawing
+
+        report["pictures"] = drawing.draw_all(spec, plan, report, out, _say)
+    rundir.write_json(out / "results.json", report)
+    text = results.markdown(spec, cells, report["trainings"], cost, wall)
+    tmp = out / "results.md.tmp"
+    tmp.write_text(text)
+    tmp.replace(out / "results.md")
+    _say(f"done in {wall:.0f} s: {out / 'results.md'}")
+    return report
+
+
+def _describe(result: dict) -> str:
+    if "summary" in result:
+        s = result["summary"]
+        what = f"success rate {s['success_rate']:.3f} over {s['tasks']} tasks"
+    else:
+        what = f"{result['episodes']} episodes, {result['steps']} steps"
+        if result.get("resumed_from_episode") is not None and not result.get("reused"):
+            what += f", resumed from episode {result['resumed_from_episode']}"
+    if result.get("reused"):
+        return f"reused (finished earlier: {what})"
+    return f"{what} in {result['wall_time_s']:.0f} s"

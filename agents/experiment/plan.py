@@ -1,0 +1,112 @@
+"""What an experiment runs: one training per (rulebook, seed), one evaluation per (training, map).
+
+Every item is plain data (picklable for processes and Ray) with a fixed directory under --out
+and a fingerprint of everything that decides its result, so a finished item can be reused and
+a changed experiment is never mistaken for a finished one.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from agents.checkpoint import sha256_text
+from agents.config import apply_overrides, preset
+from agents.envs import TASK_ENV_IDS
+from agents.experiment.spec import Spec
+
+
+@dataclass(frozen=True)
+class TrainingRun:
+    rulebook: str
+    seed: int
+    rulebook_path: str
+    config: dict
+    """a full agents.config.Config as a dict."""
+    dir: str
+    fingerprint: str
+
+    @property
+    def id(self) -> str:
+        return f"train {self.rulebook} seed {self.seed}"
+
+
+@dataclass(frozen=True)
+class EvaluationRun:
+    rulebook: str
+    seed: int
+    map_name: str
+    map_arg: str
+    training_dir: str
+    tasks: int
+    task_seed: int
+    num_envs: int
+    trajectories: int
+    dir: str
+    fingerprint: str
+
+    @property
+    def id(self) -> str:
+        return f"evaluate {self.rulebook} seed {self.seed} on {self.map_name}"
+
+
+@dataclass(frozen=True)
+class Plan:
+    trainings: tuple[TrainingRun, ...]
+    evaluations: tuple[EvaluationRun, ...]
+
+    def evaluations_of(self, training: TrainingRun) -> list[EvaluationRun]:
+        return [e for e in self.evaluations if e.training_dir == training.dir]
+
+
+def _digest(data) -> str:
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def training_config(spec: Spec, rulebook_path: Path, seed: int) -> dict:
+    t = spec.training
+    overrides = dict(t.config)
+    overrides.update(
+        env_id=TASK_ENV_IDS[t.task],
+        env_kwargs={**overrides.get("env_kwargs", {}), "map": t.map, "rulebook": str(rulebook_path)},
+        seed=seed,
+        episodes=t.episodes,
+        steps=t.steps,
+        checkpoint_every=t.checkpoint_every,
+        torch_threads=1,  # one intra-op thread per worker (SPEC section 5)
+    )
+    return apply_overrides(preset(t.preset), overrides).to_dict()
+
+
+def make_plan(spec: Spec, out: Path) -> Plan:
+    out = Path(out).resolve()
+    trainings, evaluations = [], []
+    ev = spec.evaluation
+    for name, entry in spec.rulebooks.items():
+        rulebook_sha = sha256_text(entry.path.read_text(encoding="utf-8"))
+        for seed in spec.seeds:
+            config = training_config(spec, entry.path, seed)
+            # the rulebook's path may move; its text and the rest of the config decide the run
+            key = {**config, "env_kwargs": {**config["env_kwargs"], "rulebook": rulebook_sha}}
+            run = TrainingRun(name, seed, str(entry.path), config, str(out / "train" / f"{name}-seed{seed}"), _digest(key))
+            trainings.append(run)
+            for map_name, m in ev.maps.items():
+                evaluations.append(
+                    EvaluationRun(
+                        rulebook=name,
+                        seed=seed,
+                        map_name=map_name,
+                        map_arg=m.map,
+                        training_dir=run.dir,
+                        tasks=ev.tasks,
+                        task_seed=ev.seed,
+                        num_envs=ev.num_envs,
+                        trajectories=ev.trajectories,
+                        dir=str(out / "evaluate" / f"{name}-seed{seed}" / map_name),
+                        # the task set depends on the seed only, not on num_envs (agents.evaluate)
+                        fingerprint=_digest([run.fingerprint, m.map, ev.tasks, ev.seed]),
+                    )
+                )
+    return Plan(tuple(trainings), tuple(evaluations))

@@ -1,0 +1,49 @@
+# The paper's comparison (SPEC sections 3-4): the fuzzy reward of Table 1 against the
+# MathWorks example's constant-values reward, trained on the same map over several seeds and
+# evaluated on every test map. Paths are relative to this file.
+#
+#   fuzzynav experiment experiments/paper.yaml --out runs/paper                  # the full run
+#   fuzzynav experiment experiments/paper.yaml --profile quick --out runs/quick  # ~10 minutes
+name: paper
+description: fuzzy (Table 1) vs constant-values reward, DDPG on fuzzynav/Avoid-v0
+
+rulebooks:
+  fuzzy:
+    path: ../rulebooks/paper.fz
+    paper: {success_rate: 0.71, path_length_m: 35, execution_time_s: 120}
+  constant:
+    path: ../rulebooks/constant.fz
+    paper: {success_rate: 0.39, path_length_m: 25, execution_time_s: 97}
+
+seeds: [0, 1, 2]
+
+training:
+  map: simple
+  task: avoid
+  preset: default
+  episodes: 300            # the paper trains 6000; sized to finish in 1-2 hours on 2 cores
+  checkpoint_every: 25     # episodes between checkpoints: what an interrupted run loses at most
+  config:                  # any agents.config.Config field (as `fuzzynav train --set`)
+    num_envs: 1            # one robot: MATLAB's setting, and resume is exact
+
+evaluation:
+  tasks: 6000              # navigation tasks per map, as the paper
+  seed: 12345              # the task starts; the same tasks for every agent
+  num_envs: 64
+  trajectories: 20
+  maps:
+    simple: simple
+    complex: complex
+    office: office
+    willow: {map: ../../shared/maps/willow_garage/willow-2010-02-18-0.10.yaml, optional: true}
+
+trajectories_map: office
+
+profiles:
+  quick:                   # the README's main command: about ten minutes on 2 cores
+    seeds: [0, 1]
+    training:
+      episodes: 15
+      config: {random_steps: 2000, learning_starts: 2000}
+    evaluation:
+      tasks: 200
