@@ -16,7 +16,9 @@ class NavVectorEnv(VectorEnv):
     """``num_envs`` robots on one map, as :class:`sim.env.NavEnv` describes (same arguments).
 
     Sub-env i reset with ``seed=s`` is seeded ``s + i`` (as ``SyncVectorEnv`` does) and then
-    behaves exactly like a single env reset with that seed. Autoreset: next step (a finished
+    behaves exactly like a single env reset with that seed. ``reset(seed=[s0, None, ...],
+    options={"reset_mask": mask})`` resets only the masked sub-envs, each with its own seed,
+    as gymnasium 1.x's ``SyncVectorEnv`` does (see :meth:`reset`). Autoreset: next step (a finished
     sub-env is reset by the following ``step`` call, which ignores its action and returns reward
     0). ``infos`` are dicts of arrays [N] (``pose`` [N, 3], ``signals`` a dict of arrays) with
     the ``_key`` masks ``SyncVectorEnv`` would give. The reward is one kernel call per step.
@@ -48,6 +50,12 @@ class NavVectorEnv(VectorEnv):
         self._renderer = None
 
     def reset(self, *, seed=None, options=None):
+        """Reset every sub-env, or with ``options={"reset_mask": mask}`` (a bool array [N]) only
+        the masked ones, as gymnasium 1.x's ``SyncVectorEnv`` does: ``seed`` is None, an int
+        (sub-env i gets ``seed + i``) or a list of N seeds (None: keep that sub-env's generator);
+        seeds of unmasked sub-envs are ignored. The observation is that of every sub-env (the
+        unmasked ones' unchanged, a finished one still autoresets on the next step); the infos
+        are those of the masked sub-envs, with ``_key`` masks False (and values 0) elsewhere."""
         super().reset(seed=seed if seed is None or isinstance(seed, int) else None)
         if seed is None:
             seeds = [None] * self.num_envs
@@ -57,9 +65,20 @@ class NavVectorEnv(VectorEnv):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise ValueError(f"got {len(seeds)} seeds for {self.num_envs} envs")
-        self.core.reset(self._all, [seeding.np_random(s)[0] for s in seeds])
-        self._needs_reset[:] = False
-        return self.core.observation(), self._infos()
+        mask = None if options is None else options.get("reset_mask")
+        if mask is None:
+            ids = self._all
+        else:
+            _check_reset_mask(mask, self.num_envs)
+            ids = np.flatnonzero(mask)
+        # A seed makes a new generator; None keeps the sub-env's own (as a single env's reset does).
+        rngs = [seeding.np_random(seeds[i])[0] if seeds[i] is not None or self.core.rngs[i] is None
+                else self.core.rngs[i] for i in ids]
+        self.core.reset(ids, rngs)
+        self._needs_reset[ids] = False
+        if mask is None:
+            return self.core.observation(), self._infos()
+        return self.core.observation(), self._infos(np.array(mask, dtype=bool))
 
     def step(self, actions):
         core = self.core
@@ -82,20 +101,43 @@ class NavVectorEnv(VectorEnv):
         self._needs_reset = terminated | truncated
         return core.observation(), reward, terminated, truncated, self._infos()
 
-    def _infos(self):
-        core, m = self.core, self._mask
-        signals = {}
-        for name, v in core.signals.items():
-            signals[name] = v.copy()
-            signals["_" + name] = m
-        return {
-            "pose": core.pose.copy(), "_pose": m,
-            "path_length": core.path_length.copy(), "_path_length": m,
-            "elapsed_time": core.steps * core.robot.dt, "_elapsed_time": m,
-            "collision": core.collision.copy(), "_collision": m,
-            "success": core.success.copy(), "_success": m,
-            "signals": signals, "_signals": m,
+    def _infos(self, mask=None):
+        """Infos of every sub-env, or (``mask``) of the masked ones: zeros and False elsewhere."""
+        core = self.core
+        values = {
+            "pose": core.pose.copy(),
+            "path_length": core.path_length.copy(),
+            "elapsed_time": core.steps * core.robot.dt,
+            "collision": core.collision.copy(),
+            "success": core.success.copy(),
         }
+        signals = {name: v.copy() for name, v in core.signals.items()}
+        if mask is None:
+            m = self._mask
+        else:
+            m = mask
+            m.setflags(write=False)
+            for v in (*values.values(), *signals.values()):
+                v[~m] = 0
+        info = {}
+        for key, v in values.items():
+            info[key], info["_" + key] = v, m
+        info["signals"] = {}
+        for name, v in signals.items():
+            info["signals"][name], info["signals"]["_" + name] = v, m
+        info["_signals"] = m
+        return info
+
+    @property
+    def occupancy(self) -> np.ndarray:
+        """The map: bool [rows, cols], True where blocked, row 0 at the top (as ROS images)."""
+        return self.core.grid.occupied
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """(x_min, x_max, y_min, y_max) of the map in metres, in the frame of ``info["pose"]``:
+        ``imshow(occupancy, extent=extent, origin="upper")`` draws it under the poses."""
+        return self.core.grid.bounds
 
     def render(self):
         """All robots on one picture, with their beams (no trails)."""
@@ -107,6 +149,19 @@ class NavVectorEnv(VectorEnv):
             self._renderer = Renderer(self.core.grid)
         core = self.core
         return self._renderer.draw(core.pose, core.readings, core.lidar.angles, (), core.goal if core.task == "goal" else None)
+
+
+def _check_reset_mask(mask, n: int) -> None:
+    """The checks (and errors) of gymnasium's SyncVectorEnv on ``options["reset_mask"]``."""
+    if not isinstance(mask, np.ndarray):
+        raise TypeError(f"`options['reset_mask']` must be a numpy array, got {type(mask)}")
+    if mask.shape != (n,):
+        raise ValueError(f"`options['reset_mask']` must have shape `({n},)`, got {mask.shape}")
+    if mask.dtype != np.bool_:
+        raise TypeError(f"`options['reset_mask']` must have `dtype=np.bool_`, got {mask.dtype}")
+    if not mask.any():
+        raise ValueError("`options['reset_mask']` must contain a boolean array with at least one True value, "
+                         f"got reset_mask={mask}")
 
 
 class AvoidVectorEnv(NavVectorEnv):
