@@ -89,6 +89,15 @@ class NavEnv(gym.Env):
     ``success`` (Avoid: reached the step limit without collision; Goal: reached the goal), and
     ``signals`` (name -> float).
 
+    ## Attributes
+
+    ``occupancy``: the map, a read-only bool array [rows, cols], True where blocked, row 0 at the
+    top (as ROS map images). ``extent``: (x_min, x_max, y_min, y_max) of the map in metres, in the
+    frame of ``info["pose"]``, so ``imshow(occupancy, extent=extent, origin="upper")`` draws the map
+    under the poses. Read them through wrappers with ``env.get_wrapper_attr("extent")``; on a
+    native vector env (``make_vec``) as ``envs.unwrapped.extent``, on a ``SyncVectorEnv`` with
+    ``envs.get_attr("extent")``.
+
     ## Arguments
 
     ```python
@@ -150,6 +159,16 @@ class NavEnv(gym.Env):
             "success": bool(core.success[0]),
             "signals": signals,
         }
+
+    @property
+    def occupancy(self) -> np.ndarray:
+        """The map: bool [rows, cols], True where blocked, row 0 at the top (as ROS images)."""
+        return self.core.grid.occupied
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """(x_min, x_max, y_min, y_max) of the map in metres, in the frame of ``info["pose"]``."""
+        return self.core.grid.bounds
 
     def render(self):
         if self.render_mode != "rgb_array":
