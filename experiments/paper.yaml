@@ -21,7 +21,8 @@ training:
   map: simple
   task: avoid
   preset: default
-  episodes: 300            # the paper trains 6000; sized to finish in 1-2 hours on 2 cores
+  steps: 100000            # env steps (~100+ episodes); the paper trains up to 6000 episodes;
+                           # sized so the whole run takes 1-2 hours on 2 cores
   checkpoint_every: 25     # episodes between checkpoints: what an interrupted run loses at most
   config:                  # any agents.config.Config field (as `fuzzynav train --set`)
     num_envs: 1            # one robot: MATLAB's setting, and resume is exact
@@ -43,7 +44,7 @@ profiles:
   quick:                   # the README's main command: about ten minutes on 2 cores
     seeds: [0, 1]
     training:
-      episodes: 15
-      config: {random_steps: 2000, learning_starts: 2000}
+      steps: 5000
+      config: {random_steps: 1000, learning_starts: 1000}
     evaluation:
       tasks: 200

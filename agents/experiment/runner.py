@@ -121,7 +121,12 @@ def _train(run: TrainingRun) -> dict:
 
 
 def _same_run(saved: dict, wanted: dict) -> bool:
-    strip = lambda c: {**c, "env_kwargs": {k: v for k, v in c["env_kwargs"].items() if k != "rulebook"}}  # noqa: E731
+    """The checkpoint is this item's, budget aside (a run cut short continues to the budget)."""
+
+    def strip(c: dict) -> dict:
+        kwargs = {k: v for k, v in c["env_kwargs"].items() if k != "rulebook"}  # a path; the hash is checked
+        return {**c, "env_kwargs": kwargs, "episodes": None, "steps": None}
+
     return strip(saved) == strip(wanted)
 
 

@@ -1,0 +1,164 @@
+"""`fuzzynav experiment` end to end on a tiny budget: every cell written, finished runs reused,
+an interrupted training resumed exactly, Ray giving the same numbers as local processes."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+import torch
+
+from paths import REPO, RULEBOOKS
+
+from agents.experiment import driver, runner
+from agents.experiment.executors import LocalExecutor
+from agents.experiment.plan import make_plan
+from agents.experiment.spec import load
+
+TINY = f"""\
+name: tiny
+rulebooks:
+  fuzzy: {{path: {RULEBOOKS / "paper.fz"}, paper: {{success_rate: 0.71, path_length_m: 35, execution_time_s: 120}}}}
+  constant: {{path: {RULEBOOKS / "constant.fz"}, paper: {{success_rate: 0.39}}}}
+seeds: [0, 1]
+training:
+  map: simple
+  episodes: 2
+  checkpoint_every: 1
+  config: {{random_steps: 100, learning_starts: 100, batch_size: 16, buffer_size: 3000,
+            actor_hidden: [8], critic_hidden: [8]}}
+evaluation:
+  tasks: 8
+  num_envs: 8
+  trajectories: 2
+  maps: {{simple: simple, random: "random:3"}}
+trajectories_map: simple
+"""
+
+
+def tiny_spec(tmp_path, text=TINY):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(text)
+    return load(path)
+
+
+def actor_parameters(out):
+    """Every trained actor's parameters, by run directory name."""
+    params = {}
+    for run in sorted((out / "train").iterdir()):
+        data = torch.load(run / "checkpoint.pt", weights_only=True)
+        params[run.name] = data["agent"]["actor"]
+    return params
+
+
+def cells(out):
+    report = json.loads((out / "results.json").read_text())
+    return [{k: c[k] for k in ("rulebook", "map", "seeds", "success_rate", "average_path_length_m",
+                                "average_execution_time_s")} for c in report["cells"]]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def local_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("experiment")
+    spec = tiny_spec(tmp)
+    out = tmp / "out"
+    driver.run_experiment(spec, out, LocalExecutor(2))
+    return spec, out
+
+
+def test_results_have_every_cell_and_the_pictures(local_run):
+    spec, out = local_run
+    report = json.loads((out / "results.json").read_text())
+    assert [(c["rulebook"], c["map"]) for c in report["cells"]] == [
+        ("fuzzy", "simple"), ("fuzzy", "random"), ("constant", "simple"), ("constant", "random")
+    ]
+    for c in report["cells"]:
+        assert c["seeds"] == [0, 1] and c["tasks_per_seed"] == 8
+        sr = c["success_rate"]
+        assert sr["n"] == 2 and 0 <= sr["mean"] <= 1 and sr["ci95"][0] <= sr["mean"] <= sr["ci95"][1]
+    assert report["cells"][0]["success_rate"]["paper"] == 0.71
+    assert len(report["evaluations"]) == 8 and len(report["trainings"]) == 4
+    assert set(report["reward_cost"]) == {"fuzzy", "constant"}
+    assert all(v["kernel_us_per_call"] > 0 and v["env_step_us"] > 0 for v in report["reward_cost"].values())
+    table = (out / "results.md").read_text()
+    for rulebook in ("fuzzy", "constant"):
+        for m in ("simple", "random"):
+            assert f"| {rulebook} | {m} |" in table
+    assert "0.71" in table and "reward share of a step" in table
+    for picture in ("training-curves.png", "success-rate.png", "trajectories-simple-fuzzy.png"):
+        assert (out / picture).stat().st_size > 1000
+
+
+def test_restart_reuses_every_finished_run(local_run, capfd):
+    spec, out = local_run
+    markers = sorted(out.rglob(runner.MARKER))
+    assert len(markers) == 4 + 8
+    before = {p: p.stat().st_mtime_ns for p in markers + sorted(out.rglob("checkpoint.pt"))}
+    first = cells(out)
+    driver.run_experiment(spec, out, LocalExecutor(2), measure_cost=False)
+    assert {p: p.stat().st_mtime_ns for p in before} == before  # nothing retrained or re-evaluated
+    lines = [line for line in capfd.readouterr().err.splitlines() if "] " in line]
+    assert len(lines) == 12 and all("reused" in line for line in lines)
+    assert cells(out) == first
+
+
+def test_interrupted_training_resumes_exactly(local_run, tmp_path):
+    from agents import rundir
+    from agents.config import Config
+    from agents.train import train
+
+    spec, out = local_run
+    plan = make_plan(spec, tmp_path / "resumed")
+    item = plan.trainings[0]
+    # what a run stopped after its first checkpointed episode leaves: a checkpoint, no marker
+    directory = tmp_path / "resumed" / "train" / "fuzzy-seed0"
+    rundir.prepare_new(directory, force=True)
+    _, sha = rundir.store_rulebook(directory, item.rulebook_path)
+    train(Config.from_dict({**item.config, "episodes": 1}), directory, rulebook_sha256=sha)
+    summary = runner.train_one(item)
+    assert summary["resumed_from_episode"] == 1 and summary["episodes"] == 2
+    resumed = torch.load(directory / "checkpoint.pt", weights_only=True)["agent"]
+    uninterrupted = torch.load(out / "train" / "fuzzy-seed0" / "checkpoint.pt", weights_only=True)["agent"]
+    for part in ("actor", "critic"):
+        for key, value in uninterrupted[part].items():
+            assert torch.equal(resumed[part][key], value), (part, key)
+
+
+def test_a_different_experiment_in_the_same_directory_is_refused(local_run, tmp_path):
+    spec, out = local_run
+    other = tiny_spec(tmp_path, TINY.replace("tasks: 8", "tasks: 9"))
+    with pytest.raises(driver.ExperimentFailed, match="different experiment"):
+        driver.run_experiment(other, out, LocalExecutor(2), measure_cost=False, pictures=False)
+
+
+def test_ray_executor_gives_the_local_results(local_run, tmp_path):
+    ray = pytest.importorskip("ray")
+    from agents.experiment.executors import RayExecutor
+
+    spec, out = local_run
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        driver.run_experiment(spec, tmp_path / "ray", RayExecutor(), measure_cost=False, pictures=False)
+    finally:
+        ray.shutdown()
+    assert cells(tmp_path / "ray") == cells(out)
+    local, distributed = actor_parameters(out), actor_parameters(tmp_path / "ray")
+    assert local.keys() == distributed.keys()
+    for run in local:
+        for key in local[run]:
+            assert torch.equal(local[run][key], distributed[run][key]), (run, key)
+
+
+def test_cli_errors_are_one_line(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(TINY.replace("episodes: 2", "episodes: zero"))
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    for argv, expected in (
+        ([str(bad), "--out", str(tmp_path / "o")], "bad.yaml:8: training.episodes"),
+        ([str(tmp_path / "none.yaml"), "--out", str(tmp_path / "o")], "cannot read experiment file"),
+        ([str(REPO / "experiments" / "paper.yaml"), "--out", str(tmp_path / "o"), "--address", "x:1"], "--address is for --executor ray"),
+    ):
+        done = subprocess.run([sys.executable, "-m", "agents.cli", "experiment", *argv], capture_output=True, text=True, env=env)
+        assert done.returncode == 1, done.stderr
+        assert done.stderr.count("\n") == 1 and expected in done.stderr and "Traceback" not in done.stderr
