@@ -21,7 +21,7 @@ training:
   map: simple
   task: avoid
   preset: default
-  steps: 100000            # env steps (~100+ episodes); the paper trains up to 6000 episodes;
+  steps: 40000             # env steps (40+ episodes); the paper trains up to 6000 episodes;
                            # sized so the whole run takes 1-2 hours on 2 cores
   checkpoint_every: 25     # episodes between checkpoints: what an interrupted run loses at most
   config:                  # any agents.config.Config field (as `fuzzynav train --set`)
