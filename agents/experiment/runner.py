@@ -13,7 +13,6 @@ import io
 import json
 import signal
 import time
-from argparse import Namespace
 from pathlib import Path
 
 from agents import checkpoint, rundir
@@ -155,20 +154,7 @@ def _evaluate(item: EvaluationRun) -> dict:
     done = read_marker(directory, item.fingerprint)
     if done is not None:
         return {**done, "reused": True}
-    args = Namespace(
-        run=Path(item.training_dir),
-        out=directory,
-        maps=item.map_arg,
-        tasks=item.tasks,
-        seed=item.task_seed,
-        num_envs=item.num_envs,
-        rulebook=None,
-        task=None,
-        env=None,
-        trajectories=item.trajectories,
-        threads=1,
-        no_progress=True,
-    )
+    args = _evaluate_arguments(item, directory)
     start = time.perf_counter()
     with _interruptible(), contextlib.redirect_stdout(io.StringIO()):  # the table goes to results.md
         report = evaluate_run(args)
@@ -185,6 +171,16 @@ def _evaluate(item: EvaluationRun) -> dict:
             "wall_time_s": time.perf_counter() - start,
         },
     )
+
+
+def _evaluate_arguments(item: EvaluationRun, directory: Path):
+    """`fuzzynav evaluate`'s own parser fills every option we do not set with its default."""
+    from agents.cli import build_parser
+
+    argv = ["evaluate", item.training_dir, "--maps", item.map_arg, "--tasks", str(item.tasks),
+            "--seed", str(item.task_seed), "--num-envs", str(item.num_envs),
+            "--trajectories", str(item.trajectories), "--out", str(directory), "--threads", "1", "--no-progress"]  # fmt: skip
+    return build_parser().parse_args(argv)
 
 
 @contextlib.contextmanager
