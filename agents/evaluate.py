@@ -62,13 +62,14 @@ def evaluate_run(args) -> dict:
             kwargs["map"] = map_name
         label = map_name or env_id
         progress = Progress(args.tasks, None, enabled=not args.no_progress, unit="task")
+        map_view: dict = {}
         summary, samples = evaluate_map(
-            actor, data, env_id, kwargs, args.tasks, args.seed, args.num_envs, args.trajectories, progress
+            actor, data, env_id, kwargs, args.tasks, args.seed, args.num_envs, args.trajectories, progress, map_view
         )
         progress.close()
         summary.update({"map": label, "env_id": env_id, "seed": args.seed})
         picture = out / f"trajectories-{_file_label(label)}.png"
-        summary["trajectories_png"] = _draw(samples, picture, label, summary, map_name)
+        summary["trajectories_png"] = _draw(samples, picture, label, summary, map_name, map_view)
         results[label] = summary
 
     report = {"run": str(run), "checkpoint_episodes": data["counters"]["episodes"], "maps": results}
@@ -79,8 +80,11 @@ def evaluate_run(args) -> dict:
     return report
 
 
-def evaluate_map(actor, data, env_id, kwargs, tasks, seed, num_envs, keep_paths, progress):
+def evaluate_map(actor, data, env_id, kwargs, tasks, seed, num_envs, keep_paths, progress, map_view=None):
+    """Run the tasks; `map_view` (a dict), if given, receives the env's map for the picture."""
     envs = make_envs(env_id, min(num_envs, tasks), kwargs)
+    if map_view is not None:
+        map_view.update(env_map(envs))
     n = envs.num_envs
     obs_dim, act_dim = dims(envs)
     checkpoint.check_compatible(data, obs_dim, act_dim, f"{env_id} {kwargs}")
@@ -187,15 +191,97 @@ def _file_label(label: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", stem).strip("-") or "map"
 
 
-def _draw(samples, picture: Path, label: str, summary: dict, map_name: str | None) -> str | None:
+def env_map(envs) -> dict:
+    """The map as the env documents it (`occupancy`: bool [rows, cols], row 0 on top; `extent`:
+    (x_min, x_max, y_min, y_max) m, the frame of info["pose"]), or {} when it has none."""
+    base = envs.unwrapped
+    try:
+        if hasattr(base, "get_attr"):  # gymnasium's Sync/AsyncVectorEnv: sub-env 0's attributes
+            occupancy, extent = base.get_attr("occupancy")[0], base.get_attr("extent")[0]
+        else:  # a native vector env carries them itself
+            occupancy, extent = base.occupancy, base.extent
+        occupancy = np.asarray(occupancy, dtype=bool)
+        extent = tuple(float(v) for v in extent)
+    except Exception:  # a picture is a nicety: an env without a map just gets none drawn
+        return {}
+    if occupancy.ndim != 2 or len(extent) != 4:
+        return {}
+    return {"occupancy": occupancy, "extent": extent}
+
+
+FREE_GREY, BLOCKED_GREY = 0.96, 0.45
+OUTCOME_COLOURS = {"success": "#1a9641", "collision": "#d7191c", "other": "#fdae61"}  # other: time-out (Goal)
+
+
+def _outcome(sample: dict) -> str:
+    return "success" if sample["success"] else "collision" if sample["collision"] else "other"
+
+
+def trajectory_figure(samples: list[dict], title: str, map_view: dict):
+    """The figure: the map in grey (free light, blocked dark) under the paths, each coloured by
+    its outcome, with start (circle) and end (square: success, cross: collision) markers."""
+    from agents import plots
+
+    plt = plots._pyplot()
+    occupancy, extent = map_view.get("occupancy"), map_view.get("extent")
+    aspect = (extent[1] - extent[0]) / (extent[3] - extent[2]) if extent else 1.0
+    width = 7.0 if aspect <= 1.2 else 8.5
+    fig, ax = plt.subplots(figsize=(width, min(8.5, max(3.5, width / aspect + 1.2))))
+    if occupancy is not None:
+        grey = np.where(occupancy, BLOCKED_GREY, FREE_GREY)
+        ax.imshow(grey, cmap="gray", vmin=0.0, vmax=1.0, extent=extent, origin="upper",
+                  interpolation="nearest", zorder=0)  # fmt: skip
+        ax.set_xlim(extent[0], extent[1])
+        ax.set_ylim(extent[2], extent[3])
+    counts = {"success": 0, "collision": 0, "other": 0}
+    for sample in samples:
+        xy = np.asarray(sample["xy"], dtype=float).reshape(-1, 2)
+        if len(xy) == 0:
+            continue
+        outcome = _outcome(sample)
+        counts[outcome] += 1
+        colour = OUTCOME_COLOURS[outcome]
+        ax.plot(xy[:, 0], xy[:, 1], color=colour, lw=1.3, alpha=0.9, zorder=2, solid_capstyle="round")
+        ax.plot(*xy[0], "o", ms=5, mfc="white", mec="#08306b", mew=1.3, zorder=3)
+        if outcome == "collision":
+            ax.plot(*xy[-1], "X", ms=8, color=colour, mec="black", mew=0.6, zorder=4)
+        else:
+            ax.plot(*xy[-1], "s", ms=5.5, color=colour, mec="black", mew=0.6, zorder=4)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(title)
+    handles = [
+        plt.Line2D([], [], color=OUTCOME_COLOURS["success"], lw=2, marker="s", mec="black", mew=0.6,
+                   label=f"success ({counts['success']})"),
+        plt.Line2D([], [], color=OUTCOME_COLOURS["collision"], lw=2, marker="X", ms=8, mec="black", mew=0.6,
+                   label=f"collision ({counts['collision']})"),
+    ]  # fmt: skip
+    if counts["other"]:
+        handles.append(plt.Line2D([], [], color=OUTCOME_COLOURS["other"], lw=2, marker="s", mec="black", mew=0.6,
+                                  label=f"time limit ({counts['other']})"))  # fmt: skip
+    handles.append(plt.Line2D([], [], ls="", marker="o", mfc="white", mec="#08306b", mew=1.3, label="start"))
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=len(handles), fontsize=8,
+              frameon=False)  # fmt: skip
+    fig.tight_layout()
+    return fig, ax
+
+
+def _draw(samples, picture: Path, label: str, summary: dict, map_name: str | None, map_view: dict | None = None):
     from agents import plots
 
     if not samples or not any(s["xy"] for s in samples):
         return None
-    title = f"{label}: success {100 * summary['success_rate']:.1f}% of {summary['tasks']} tasks"
-    yaml_path = map_name if map_name and map_name.endswith((".yaml", ".yml")) else None
+    title = (f"{label}: success {100 * summary['success_rate']:.1f}% of {summary['tasks']} tasks"
+             f" ({len(samples)} drawn)")  # fmt: skip
     try:
-        return str(plots.trajectories(samples, picture, title, map_yaml=yaml_path))
+        if not map_view:  # an env without the map attributes: the map_server YAML, if that is the map
+            yaml_path = map_name if map_name and map_name.endswith((".yaml", ".yml")) else None
+            return str(plots.trajectories(samples, picture, title, map_yaml=yaml_path))
+        fig, _ = trajectory_figure(samples, title, map_view)
+        fig.savefig(picture, dpi=120)
+        plots._pyplot().close(fig)
+        return str(picture)
     except plots.PlotUnavailable as hint:
         print(f"fuzzynav: {hint}", file=sys.stderr)
         return None
