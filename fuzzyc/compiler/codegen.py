@@ -153,7 +153,8 @@ class _Builder:
         for out in plan.fuzzy_outputs:
             units = dz.output_units(plan, out)
             self.units[out.index] = units
-            self.tables[out.index] = dz.grid_tables(plan, out, units)
+            if plan.system == "mamdani":
+                self.tables[out.index] = dz.grid_tables(plan, out, units)
         self.bands = {}
         for out in plan.fuzzy_outputs:
             self.bands[out.index] = self._bands(out)
@@ -383,6 +384,9 @@ class _Builder:
             w.emit(f"np.minimum({left}, {right}, out=SUB[{n + k}:{n + e}])")
             k = e
         nb = len(bands.subset)
+        if nb == 0:
+            w.emit(f"OUT[{j}] = {_num(out.no_fire)}  # no term has any area in the range")
+            return
         degree = 3 if np.any(bands.coef[:, 2 * nb:]) else (2 if np.any(bands.coef[:, nb:2 * nb]) else 1)
         w.emit(f"P = np.empty(({degree * nb}, B))  # band offsets u, then u^2, u^3")
         src = _rows_ref("SUB", bands.subset, w)
@@ -573,7 +577,7 @@ class _Builder:
                 w.emit(f"{name} = {e}")
                 sub.append(name)
             nb = len(bands.subset)
-            for b in range(nb):
+            for b in range(nb):  # (no bands: den stays 0, the no-fire value)
                 var = sub[int(bands.subset[b])]
                 h0, width = float(bands.h0[b, 0]), float(bands.width[b, 0])
                 cm = [float(bands.coef[0, b + d * nb]) for d in range(3)]

@@ -46,7 +46,7 @@ def _unit_shapes(plan: Plan, out: FuzzyOutputPlan):
 
 def tables(plan: Plan) -> dict:
     result = {}
-    for out in plan.fuzzy_outputs:
+    for out in plan.fuzzy_outputs if plan.system == "mamdani" else ():
         shapes = _unit_shapes(plan, out)
         pl = all(s.type in mfn.PIECEWISE_LINEAR for s in shapes) and plan.aggregation in ("max", "sum")
         segments = fixed = None
@@ -225,7 +225,16 @@ def _smooth(S, t: ExactTables, out):
     B = S.shape[1]
     lo, hi = t.lo, t.hi
     c = (lo + hi) / 2
-    edges = np.linspace(lo, hi, 129)
+    # Start from a mesh that contains every term's parameters (and a few widths around a
+    # centre), so no narrow feature can hide between the first samples.
+    marks = {lo, hi}
+    for shape in t.shapes:
+        ps = [float(v) for v in shape.params()]
+        marks.update(ps)
+        if shape.type in ("gaussian", "bell"):
+            c, w = (ps[1], ps[0]) if shape.type == "gaussian" else (ps[2], ps[0])
+            marks.update(c + k * abs(w) for k in (-6, -3, -1, 1, 3, 6))
+    edges = np.unique(np.concatenate([np.linspace(lo, hi, 129), [m for m in marks if lo <= m <= hi]]))
     a, b = edges[:-1], edges[1:]
     area = np.zeros(B)
     moment = np.zeros(B)

@@ -53,9 +53,10 @@ def bell(x, a, b, c):
 def sigmoid(x, a, c):
     if a == 0:
         return np.full(np.shape(x), 0.5)
-    # exp overflows to inf for far inputs: 1 / (1 + inf) is the right limit, 0.
-    z = np.clip(-a * (x - c), -745.0, 709.0)
-    return 1.0 / (1.0 + np.exp(z))
+    # Past z = 709 exp overflows: MATLAB's 1 / (1 + inf) is exactly 0, so say so, without
+    # the overflow warning.
+    z = -a * (x - c)
+    return np.where(z > 709.0, 0.0, 1.0 / (1.0 + np.exp(np.minimum(z, 709.0))))
 
 
 def dsigmoid(x, a1, c1, a2, c2):

@@ -234,10 +234,10 @@ def _share_pairs(nary: list[list], op: str, next_id, pair_ids: dict) -> None:
         counts: Counter = Counter()
         for kids in nary:
             if len(kids) > 2:
-                uniq = sorted(set(kids))
-                for i in range(len(uniq)):
-                    for j in range(i + 1, len(uniq)):
-                        counts[(uniq[i], uniq[j])] += 1
+                ordered = sorted(kids)  # duplicates count: with prod, x and x is x^2
+                pairs = {(ordered[i], ordered[j]) for i in range(len(ordered)) for j in range(i + 1, len(ordered))}
+                for pair in pairs:
+                    counts[pair] += 1
         if not counts:
             break
         pair, count = max(counts.items(), key=lambda kv: (kv[1], -kv[0][0], -kv[0][1]))
@@ -249,7 +249,7 @@ def _share_pairs(nary: list[list], op: str, next_id, pair_ids: dict) -> None:
                 continue
             if pair is None:
                 a, b = kids[0], kids[1]
-            elif pair[0] in kids and pair[1] in kids:
+            elif pair[0] in kids and pair[1] in kids and (pair[0] != pair[1] or kids.count(pair[0]) >= 2):
                 a, b = pair
             else:
                 continue
@@ -327,25 +327,27 @@ def _merge_rules(conjs: list[tuple]) -> list[tuple]:
         return [c for i, c in enumerate(cs) if not any(j != i and sets[j] < sets[i] for j in range(len(cs)))]
 
     conjs = absorb(conjs)
+    # Items are a multiset (with prod, "x and x" is x^2): take one occurrence out at a time.
+    # Each merge replaces >= 2 distinct rules by one, so the loop ends.
     while True:
-        buckets: dict[tuple, list] = {}
+        buckets: dict[tuple, dict[tuple, object]] = {}
         for c in conjs:
-            for x in c:
-                buckets.setdefault(tuple(i for i in c if i != x), []).append(x)
+            for i, x in enumerate(c):
+                buckets.setdefault(c[:i] + c[i + 1:], {}).setdefault(c, x)
         best = None
-        for rest, xs in buckets.items():
-            if len(xs) >= 2 and (best is None or len(xs) > len(best[1])):
-                best = (rest, xs)
+        for rest, members in buckets.items():
+            if len(members) >= 2 and (best is None or len(members) > len(best[1])):
+                best = (rest, members)
         if best is None:
             return conjs
-        rest, xs = best
-        gone = {tuple(sorted(rest + (x,), key=_key)) for x in xs}
-        members = []
-        for x in xs:
-            members.extend(x[1] if isinstance(x, tuple) and x[0] == "max" else (x,))
-        item = ("max", tuple(sorted(dict.fromkeys(members), key=_key)))
-        conjs = [c for c in conjs if c not in gone] + [tuple(sorted(rest + (item,), key=_key))]
-        conjs = absorb(conjs)
+        rest, members = best
+        flat = []
+        for x in members.values():
+            flat.extend(x[1] if isinstance(x, tuple) and x[0] == "max" else (x,))
+        item = ("max", tuple(sorted(dict.fromkeys(flat), key=_key)))
+        merged = tuple(sorted(rest + (item,), key=_key))
+        conjs = [c for c in conjs if c not in members] + [merged]
+        conjs = absorb(list(dict.fromkeys(conjs)))
 
 
 def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES) -> Plan:

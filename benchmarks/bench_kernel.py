@@ -1,0 +1,276 @@
+"""Benchmark: the paper rulebook, our kernels against scikit-fuzzy, simpful and pyfuzzylite.
+
+Run (one core, as the targets are stated):
+
+    taskset -c 0 .venv/bin/python benchmarks/bench_kernel.py            # all peers
+    taskset -c 0 .venv/bin/python benchmarks/bench_kernel.py --quick    # fewer repeats, no peers' venvs
+
+pyfuzzylite pins numpy<2 and simpful is not a dependency, so each is installed into its own
+virtual environment under ``~/.cache/fuzzyc-bench/`` (created on first use, with pip; pass
+``--no-install`` to skip peers that are not installed yet) and timed there in a subprocess.
+Peak memory is measured in a fresh subprocess per configuration (tracemalloc peak of the call,
+and the process's max RSS). Times are CPU seconds (time.process_time), best of several repeats,
+so other processes on the machine disturb them less.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+CACHE = Path(os.environ.get("FUZZYC_BENCH_CACHE", Path.home() / ".cache" / "fuzzyc-bench"))
+BATCHES = (1, 64, 1000, 100_000)
+sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "tests"))
+
+
+def inputs(batch: int, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return np.column_stack([rng.uniform(0, 0.3, batch), rng.uniform(-0.3, 0.3, batch), rng.uniform(0, 15, batch)])
+
+
+def best_time(fn, budget: float = 0.5, repeats: int = 5) -> float:
+    """Best CPU seconds per call over ``repeats`` rounds of about ``budget`` seconds each."""
+    fn()
+    t0 = time.process_time()
+    fn()
+    once = max(time.process_time() - t0, 1e-7)
+    n = max(1, int(budget / once))
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.process_time()
+        for _ in range(n):
+            fn()
+        best = min(best, (time.process_time() - t0) / n)
+    return best
+
+
+# --- our kernels ---
+
+
+def ours(kind: str):
+    import fuzzyc
+    from spec_paper import paper_rulebook
+
+    rb = paper_rulebook()
+    if kind == "torch":
+        import torch
+
+        torch.set_num_threads(1)
+        k = fuzzyc.compile(rb, backend="torch")
+        return lambda X: k(torch.from_numpy(X))
+    k = fuzzyc.compile(rb, defuzz=kind)
+    return lambda X: k(X)
+
+
+# --- peers, each only where its semantics coincide (same terms, min/max, centroid) ---
+
+SKFUZZY = """
+import numpy as np, skfuzzy as fuzz
+from skfuzzy import control as ctrl
+from spec_paper import LINEAR_SPEED, ANGULAR_SPEED, OBSTACLE_DISTANCE, REWARD, table_cells
+def build():
+    ls = ctrl.Antecedent(np.linspace(0, 0.3, 301), "linear_speed")
+    av = ctrl.Antecedent(np.linspace(-0.3, 0.3, 601), "angular_speed")
+    od = ctrl.Antecedent(np.linspace(0, 15, 1501), "obstacle_distance")
+    rw = ctrl.Consequent(np.linspace(0, 0.6, 101), "reward")
+    for var, terms in ((ls, LINEAR_SPEED), (av, ANGULAR_SPEED), (od, OBSTACLE_DISTANCE), (rw, REWARD)):
+        for name, p in terms.items():
+            var[name] = fuzz.trimf(var.universe, list(p))
+    rules = [ctrl.Rule(od[a] & av[b] & ls[c], rw[out]) for (a, b, c), out in table_cells().items()]
+    return ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules))
+sim = build()
+def evaluate(X):
+    sim.input["linear_speed"] = X[:, 0]
+    sim.input["angular_speed"] = X[:, 1]
+    sim.input["obstacle_distance"] = X[:, 2]
+    sim.compute()
+    return sim.output["reward"]
+"""
+
+SIMPFUL = """
+import numpy as np, simpful as sf
+from spec_paper import LINEAR_SPEED, ANGULAR_SPEED, OBSTACLE_DISTANCE, REWARD, table_cells
+fs = sf.FuzzySystem(show_banner=False, verbose=False)
+for name, terms, lo, hi in (("linear_speed", LINEAR_SPEED, 0, 0.3), ("angular_speed", ANGULAR_SPEED, -0.3, 0.3),
+                            ("obstacle_distance", OBSTACLE_DISTANCE, 0, 15), ("reward", REWARD, 0, 0.6)):
+    fs.add_linguistic_variable(name, sf.LinguisticVariable([sf.FuzzySet(function=sf.Triangular_MF(*p), term=t) for t, p in terms.items()], universe_of_discourse=[lo, hi]))
+fs.add_rules([f"IF (obstacle_distance IS {a}) AND (angular_speed IS {b}) AND (linear_speed IS {c}) THEN (reward IS {o})" for (a, b, c), o in table_cells().items()])
+def evaluate(X):
+    out = np.empty(len(X))
+    for i, (v, w, d) in enumerate(X):
+        fs.set_variable("linear_speed", v); fs.set_variable("angular_speed", w); fs.set_variable("obstacle_distance", d)
+        out[i] = fs.Mamdani_inference(["reward"])["reward"]
+    return out
+"""
+
+PYFUZZYLITE = """
+import numpy as np, fuzzylite as fl
+engine = fl.FllImporter().from_file({fll!r})
+for block in engine.rule_blocks:
+    pass
+names = ["linear_speed", "angular_speed", "obstacle_distance"]
+variables = [engine.input_variable(n) for n in names]
+out = engine.output_variable("reward")
+def evaluate(X):
+    res = np.empty(len(X))
+    for i, row in enumerate(X):
+        for var, x in zip(variables, row):
+            var.value = float(x)
+        engine.process()
+        res[i] = out.value
+    return res
+"""
+
+RUNNER = """
+import json, sys, time, tracemalloc, resource
+sys.path.insert(0, {tests!r})
+import numpy as np
+exec(compile({code!r}, "<peer>", "exec"))
+rng = np.random.default_rng(0)
+result = {{}}
+for batch in {batches!r}:
+    X = np.column_stack([rng.uniform(0, 0.3, batch), rng.uniform(-0.3, 0.3, batch), rng.uniform(0, 15, batch)])
+    try:
+        evaluate(X)
+    except Exception as exc:
+        result[str(batch)] = {{"error": f"{{type(exc).__name__}}: {{exc}}"[:120]}}
+        continue
+    budget, best = {budget!r}, float("inf")
+    t0 = time.process_time(); evaluate(X); once = max(time.process_time() - t0, 1e-7)
+    n = max(1, int(budget / once))
+    for _ in range({repeats!r} if once < 5 else 1):
+        t0 = time.process_time()
+        for _ in range(n):
+            evaluate(X)
+        best = min(best, (time.process_time() - t0) / n)
+    result[str(batch)] = {{"seconds": best}}
+print(json.dumps(result))
+"""
+
+
+def peer_env(name: str, packages: list[str], install: bool) -> str | None:
+    """The python of a venv for a peer (created with pip on first use), or None."""
+    env = CACHE / name
+    python = env / "bin" / "python"
+    if python.exists():
+        return str(python)
+    if not install:
+        return None
+    print(f"  creating {env} and installing {' '.join(packages)} ...", file=sys.stderr)
+    try:
+        subprocess.run([sys.executable, "-m", "venv", str(env)], check=True)
+        subprocess.run([str(python), "-m", "pip", "install", "-q", *packages], check=True, timeout=900)
+    except (subprocess.SubprocessError, OSError) as exc:
+        print(f"  could not set up {name}: {exc}", file=sys.stderr)
+        return None
+    return str(python)
+
+
+def time_peer(python: str, code: str, batches, budget: float, repeats: int, timeout: float = 900):
+    script = RUNNER.format(tests=str(REPO / "tests"), code=code, batches=tuple(batches), budget=budget, repeats=repeats)
+    try:
+        done = subprocess.run([python, "-c", script], capture_output=True, text=True, timeout=timeout,
+                              env={**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"})
+    except subprocess.TimeoutExpired:
+        return {str(b): {"error": "timed out"} for b in batches}
+    if done.returncode != 0:
+        return {str(b): {"error": (done.stderr.strip().splitlines() or ["failed"])[-1][:120]} for b in batches}
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def peak_memory(kind: str, batch: int) -> tuple[float, float]:
+    """(tracemalloc peak MB of one call, max RSS MB of the process) in a fresh subprocess."""
+    code = textwrap.dedent(f"""
+        import sys, json, tracemalloc, resource
+        sys.path.insert(0, {str(REPO / 'benchmarks')!r})
+        from bench_kernel import ours, inputs
+        f = ours({kind!r}); X = inputs({batch})
+        f(X[:10])
+        tracemalloc.start(); f(X); peak = tracemalloc.get_traced_memory()[1]; tracemalloc.stop()
+        print(json.dumps([peak / 1e6, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3]))
+    """)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
+    if done.returncode:
+        return (float("nan"), float("nan"))
+    return tuple(json.loads(done.stdout.strip().splitlines()[-1]))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="shorter timing; skip peers that need a venv")
+    parser.add_argument("--no-install", action="store_true", help="do not create peer venvs")
+    parser.add_argument("--peers", default="scikit-fuzzy,simpful,pyfuzzylite", help="comma-separated peers to time")
+    args = parser.parse_args(argv)
+    budget, repeats = (0.2, 3) if args.quick else (0.5, 5)
+    print("command: taskset -c 0 .venv/bin/python benchmarks/bench_kernel.py" + (" --quick" if args.quick else ""))
+    print(f"machine: {os.cpu_count()} cores visible, affinity {sorted(os.sched_getaffinity(0))}; numpy {np.__version__}; times are CPU time, best of {repeats}")
+    rows: dict[str, dict] = {}
+    for kind, label in (("matlab", "fuzzyc numpy matlab"), ("exact", "fuzzyc numpy exact"), ("torch", "fuzzyc torch matlab")):
+        try:
+            f = ours(kind)
+        except Exception as exc:  # torch missing, say
+            rows[label] = {str(b): {"error": str(exc)[:80]} for b in BATCHES}
+            continue
+        rows[label] = {}
+        for b in BATCHES:
+            X = inputs(b)
+            rows[label][str(b)] = {"seconds": best_time(lambda: f(X), budget, repeats)}
+    peers = [p.strip() for p in args.peers.split(",") if p.strip()]
+    peer_batches = (1, 64, 1000)
+    if "scikit-fuzzy" in peers:
+        rows["scikit-fuzzy 0.5"] = time_peer(sys.executable, SKFUZZY, (1, 64, 1000), budget, repeats)
+    if "simpful" in peers and not args.quick:
+        py = peer_env("simpful", ["simpful", "numpy"], not args.no_install)
+        rows["simpful"] = time_peer(py, SIMPFUL, (1, 64), budget, 1) if py else {"1": {"error": "not installed (run without --no-install)"}}
+    if "pyfuzzylite" in peers and not args.quick:
+        py = peer_env("pyfuzzylite", ["pyfuzzylite", "numpy<2"], not args.no_install)
+        fll = Path("/work/shared/fixtures/paper.fll")
+        fll = fll if fll.exists() else REPO.parent / "shared" / "fixtures" / "paper.fll"
+        rows["pyfuzzylite"] = time_peer(py, PYFUZZYLITE.format(fll=str(fll)), peer_batches, budget, repeats) if py else {"1": {"error": "not installed (run without --no-install)"}}
+
+    print()
+    print(f"{'implementation':<22}" + "".join(f"{'batch ' + str(b):>26}" for b in BATCHES))
+    for label, res in rows.items():
+        cells = []
+        for b in BATCHES:
+            r = res.get(str(b))
+            if r is None:
+                cells.append(f"{'-':>26}")
+            elif "error" in r:
+                cells.append(f"{r['error'][:24]:>26}")
+            else:
+                s = r["seconds"]
+                cells.append(f"{b / s:>12,.0f}/s {s * 1e6:>9,.1f} us")
+        print(f"{label:<22}" + "".join(cells))
+    print()
+    print("ratios (fuzzyc numpy matlab evals/s over the peer's, same batch):")
+    base = rows["fuzzyc numpy matlab"]
+    for label, res in rows.items():
+        if label == "fuzzyc numpy matlab":
+            continue
+        parts = []
+        for b in BATCHES:
+            r = res.get(str(b))
+            if r and "seconds" in r:
+                parts.append(f"batch {b}: {r['seconds'] / base[str(b)]['seconds']:,.1f}x")
+        print(f"  vs {label:<20} " + ("; ".join(parts) if parts else "n/a"))
+    print()
+    print("peak memory at batch 100000 (tracemalloc peak of one call / process max RSS):")
+    for kind, label in (("matlab", "fuzzyc numpy matlab"), ("exact", "fuzzyc numpy exact"), ("torch", "fuzzyc torch matlab")):
+        tm, rss = peak_memory(kind, 100_000)
+        print(f"  {label:<22} {tm:8.1f} MB / {rss:8.1f} MB")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,51 @@
+"""Per-rule firing strengths and per-term aggregated strengths at one point (``fuzzyc eval
+--explain``). One point only, so a direct walk over the rule trees: the kernel merges a term's
+rules and never sees them one by one."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fuzzyc.compiler import membership_numpy as mfn
+from fuzzyc.rules import HEDGES, And, Is, Not
+
+
+def _value(node, rulebook, x: dict) -> float:
+    ops = rulebook.operators
+    if isinstance(node, Is):
+        var = rulebook.input(node.variable)
+        term = next(t for t in var.terms if t.name == node.term)
+        mu = float(mfn.evaluate(term.membership, np.array([x[node.variable]]))[0])
+        for hedge in node.hedges:
+            mu = mu ** HEDGES[hedge]
+        return 1.0 - mu if node.negated else mu
+    if isinstance(node, Not):
+        return 1.0 - _value(node.item, rulebook, x)
+    vals = [_value(i, rulebook, x) for i in node.items]
+    out = vals[0]
+    for v in vals[1:]:
+        if isinstance(node, And):
+            out = min(out, v) if ops.and_ == "min" else out * v
+        else:
+            out = max(out, v) if ops.or_ == "max" else out + v - out * v
+    return out
+
+
+def firing_strengths(rulebook, x: dict) -> list[float]:
+    """Weighted firing strength of each rule of ``expanded_rules()``, inputs after their policy."""
+    return [r.weight * _value(r.antecedent, rulebook, x) for r in rulebook.expanded_rules()]
+
+
+def term_strengths(rulebook, output, fire) -> list[float]:
+    """Each term of ``output``: its rules' strengths aggregated (max, sum or probor; Sugeno: sum)."""
+    names = [t.name for t in output.terms]
+    strengths = [0.0] * len(names)
+    agg = "sum" if rulebook.system == "sugeno" else rulebook.operators.aggregation
+    for s, rule in zip(fire, rulebook.expanded_rules()):
+        for c in rule.consequents:
+            if c.variable != output.name:
+                continue
+            t = names.index(c.term)
+            a = strengths[t]
+            strengths[t] = max(a, s) if agg == "max" else a + s if agg == "sum" else a + s - a * s
+    return strengths

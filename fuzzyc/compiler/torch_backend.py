@@ -1,0 +1,445 @@
+"""The torch backend: the same system as differentiable tensor code.
+
+Membership parameters are leaf tensors (``kernel.parameters()``, by ``(variable, term)`` in
+``kernel.membership``), so a rulebook can be tuned by gradient; inputs are differentiable too.
+Computation is stacked as in the numpy kernel: one op per membership shape (all terms of that
+shape at once), per antecedent (level, op), per output. MATLAB mode samples the output on the
+same 101-point grid; exact mode integrates the aggregated polyline between its per-row
+breakpoints with 2-point Gauss-Legendre (exact for a linear piece), for piecewise-linear output
+terms. torch is imported only here, and set to one intra-op thread (see SPEC section 5).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from fuzzyc.compiler import defuzzify as dz
+from fuzzyc.compiler.kernel import InputError, KernelInput, KernelOutput
+from fuzzyc.compiler.plan import ExpressionOutputPlan, FuzzyOutputPlan, Plan
+
+CHUNK = 4096
+GL = (0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0))
+
+
+def _safe(d):
+    return torch.where(d == 0, torch.ones_like(d), d)
+
+
+# --- one definition per shape; x [B, n], p [n, k] (columns are the MATLAB parameters) ---
+
+
+def t_triangle(x, p):
+    a, b, c = p[:, 0], p[:, 1], p[:, 2]
+    left = torch.where((a < x) & (x < b), (x - a) / _safe(b - a), torch.zeros_like(x))
+    right = torch.where((b < x) & (x < c), (c - x) / _safe(c - b), torch.zeros_like(x))
+    return torch.where(x == b, torch.ones_like(x), left + right)
+
+
+def t_trapezoid(x, p):
+    a, b, c, d = (p[:, k] for k in range(4))
+    one, zero = torch.ones_like(x), torch.zeros_like(x)
+    y1 = torch.where(x >= b, one, torch.where((a <= x) & (x < b), (x - a) / _safe(b - a), zero))
+    y2 = torch.where(x <= c, one, torch.where((c < x) & (x <= d), (d - x) / _safe(d - c), zero))
+    return torch.minimum(y1, y2)
+
+
+def t_gaussian(x, p):
+    return torch.exp(-((x - p[:, 1]) ** 2) / (2 * p[:, 0] ** 2))
+
+
+def t_gaussian2(x, p):
+    s1, c1, s2, c2 = (p[:, k] for k in range(4))
+    y1 = torch.where(x <= c1, torch.exp(-((torch.minimum(x, c1) - c1) ** 2) / (2 * s1**2)), torch.ones_like(x))
+    y2 = torch.where(x >= c2, torch.exp(-((torch.maximum(x, c2) - c2) ** 2) / (2 * s2**2)), torch.ones_like(x))
+    return y1 * y2
+
+
+def t_bell(x, p):
+    return 1.0 / (1.0 + (((x - p[:, 2]) / p[:, 0]) ** 2) ** p[:, 1])
+
+
+def _sig(x, a, c):
+    return torch.sigmoid(a * (x - c))
+
+
+def t_sigmoid(x, p):
+    return _sig(x, p[:, 0], p[:, 1])
+
+
+def t_dsigmoid(x, p):
+    return torch.abs(_sig(x, p[:, 0], p[:, 1]) - _sig(x, p[:, 2], p[:, 3]))
+
+
+def t_psigmoid(x, p):
+    return _sig(x, p[:, 0], p[:, 1]) * _sig(x, p[:, 2], p[:, 3])
+
+
+def _smf(x, a, b):
+    mid = (a + b) / 2
+    w = _safe(b - a)
+    y = torch.where((a < x) & (x <= mid), 2 * ((x - a) / w) ** 2, torch.zeros_like(x))
+    y = torch.where((mid < x) & (x <= b), 1 - 2 * ((b - x) / w) ** 2, y)
+    y = torch.where(b <= x, torch.ones_like(x), y)
+    return torch.where(a >= b, (x >= mid).to(x.dtype), y)
+
+
+def _zmf(x, a, b):
+    mid = (a + b) / 2
+    w = _safe(b - a)
+    y = torch.where(x <= a, torch.ones_like(x), torch.zeros_like(x))
+    y = torch.where((a < x) & (x <= mid), 1 - 2 * ((x - a) / w) ** 2, y)
+    y = torch.where((mid < x) & (x <= b), 2 * ((b - x) / w) ** 2, y)
+    y = torch.where(b <= x, torch.zeros_like(x), y)
+    return torch.where(a >= b, (x <= mid).to(x.dtype), y)
+
+
+def t_s(x, p):
+    return _smf(x, p[:, 0], p[:, 1])
+
+
+def t_z(x, p):
+    return _zmf(x, p[:, 0], p[:, 1])
+
+
+def t_pi(x, p):
+    return _smf(x, p[:, 0], p[:, 1]) * _zmf(x, p[:, 2], p[:, 3])
+
+
+def t_singleton(x, p):
+    return (x == p[:, 0]).to(x.dtype)
+
+
+def t_points(x, p):
+    # one term at a time (rare): piecewise-linear interpolation, constant beyond the ends
+    out = []
+    for k in range(p.shape[0]):
+        xs, ys = p[k, 0::2], p[k, 1::2]
+        xk = x[:, k]
+        y = torch.full_like(xk, 0.0) + ys[0]
+        for i in range(len(xs) - 1):
+            inside = (xk >= xs[i]) & (xk <= xs[i + 1])
+            t = (xk - xs[i]) / _safe(xs[i + 1] - xs[i])
+            y = torch.where(inside, ys[i] + (ys[i + 1] - ys[i]) * t, y)
+        y = torch.where(xk >= xs[-1], ys[-1] + 0 * xk, y)
+        out.append(y)
+    return torch.stack(out, dim=1)
+
+
+SHAPES = {name[2:]: fn for name, fn in globals().items() if name.startswith("t_")}
+
+
+def _vertices(shape_type, p):
+    """Polyline vertices (x, y) of a piecewise-linear shape from its parameter tensor."""
+    one, zero = torch.ones((), dtype=p.dtype), torch.zeros((), dtype=p.dtype)
+    if shape_type == "triangle":
+        return [(p[0], zero), (p[1], one), (p[2], zero)]
+    if shape_type == "trapezoid":
+        return [(p[0], zero), (p[1], one), (p[2], one), (p[3], zero)]
+    return [(p[2 * i], p[2 * i + 1]) for i in range(len(p) // 2)]
+
+
+class TorchKernel:
+    """``kernel(X)`` or ``kernel(**tensors)`` like the numpy Kernel; returns a tensor."""
+
+    def __init__(self, plan: Plan, defuzz: str = "matlab", dtype=None, requires_grad: bool = True):
+        torch.set_num_threads(1)
+        self.plan = plan
+        self.defuzz = defuzz
+        self.backend = "torch"
+        self.dtype = dtype or torch.float64
+        self.inputs = tuple(KernelInput(i.name, i.signal, i.range, i.policy) for i in plan.inputs)
+        self.outputs = tuple(KernelOutput(o.name, o.range) for o in plan.outputs)
+        self.source = None
+        self._names = tuple(i.name for i in plan.inputs)
+        self.membership: dict[tuple[str, str], torch.Tensor] = {}
+
+        def param(var, term, shape):
+            """The key of a term's parameter tensor; evaluation reads ``self.membership[key]``,
+            so replacing an entry evaluates the system with other parameters."""
+            key = (var, term)
+            if key not in self.membership:
+                t = torch.tensor([float(v) for v in shape.params()], dtype=self.dtype, requires_grad=requires_grad)
+                self.membership[key] = t
+            return key
+
+        self._rows = [(r.input, r.shape.type, param(plan.inputs[r.input].name, r.term, r.shape)) for r in plan.rows]
+        # shape groups: rows of one shape evaluated together
+        groups: dict[str, list[int]] = {}
+        for k, (_, t, _) in enumerate(self._rows):
+            groups.setdefault(t, []).append(k)
+        self._groups = sorted(groups.items())
+        self._outs = {}
+        for out in plan.fuzzy_outputs:
+            units = dz.output_units(plan, out)
+            shapes = [out.terms[t].shape for t in units.term]
+            params = [param(out.name, out.terms[t].name, s) for t, s in zip(units.term, shapes)]
+            grid = torch.tensor(dz.matlab_grid(out.lo, out.hi, plan.samples), dtype=self.dtype)
+            self._outs[out.index] = (units, shapes, params, grid)
+            if defuzz == "exact" and plan.system == "mamdani":
+                if any(s.type not in ("triangle", "trapezoid", "points") for s in shapes):
+                    raise NotImplementedError("the torch backend's exact mode needs piecewise-linear output terms; use defuzz='matlab' or the numpy backend")
+                if plan.aggregation == "probor":
+                    raise NotImplementedError("the torch backend's exact mode supports max and sum aggregation")
+
+    def parameters(self):
+        return list(self.membership.values())
+
+    def __repr__(self):
+        return f"<fuzzyc TorchKernel {self.plan.name!r}, {self.defuzz}>"
+
+    # --- binding and policies ---
+
+    def __call__(self, *args, **signals):
+        if args and signals:
+            raise TypeError("pass either one tensor X of shape [B, n_inputs] or keyword tensors, not both")
+        n = len(self._names)
+        if args:
+            X = torch.as_tensor(args[0], dtype=self.dtype)
+            if X.ndim != 2 or X.shape[1] != n:
+                raise ValueError(f"X must have shape [B, {n}] (inputs: {', '.join(self._names)}), got {tuple(X.shape)}")
+        else:
+            missing = [k for k in self._names if k not in signals]
+            extra = sorted(set(signals) - set(self._names))
+            if missing or extra:
+                raise TypeError(f"kernel inputs are {', '.join(self._names)}: missing {missing}, unknown {extra}")
+            cols = [torch.as_tensor(signals[k], dtype=self.dtype) for k in self._names]
+            cols = torch.broadcast_tensors(*cols)
+            X = torch.stack([c.reshape(-1) for c in cols], dim=1)
+        blank = torch.zeros(X.shape[0], dtype=torch.bool)
+        cols = []
+        for k, inp in enumerate(self.plan.inputs):
+            x = X[:, k]
+            nan = torch.isnan(x)
+            if inp.policy != "nan" and bool(nan.any()):
+                raise InputError(f"input '{inp.name}' is NaN at row {int(torch.nonzero(nan)[0])}")
+            outside = (x < inp.lo) | (x > inp.hi)
+            if inp.policy == "error" and bool(outside.any()):
+                raise InputError(f"input '{inp.name}' at row {int(torch.nonzero(outside)[0])} is outside its range [{inp.lo:g}, {inp.hi:g}] (policy 'error')")
+            if inp.policy == "nan":
+                blank = blank | outside | nan
+                x = torch.where(nan, torch.full_like(x, inp.lo), x)
+            if inp.policy != "matlab":
+                x = torch.clamp(x, inp.lo, inp.hi)
+            cols.append(x)
+        Xp = torch.stack(cols, dim=1)
+        outs = [self._evaluate(Xp[s:s + CHUNK]) for s in range(0, Xp.shape[0], CHUNK)]
+        Y = torch.cat(outs, dim=0) if outs else torch.zeros((0, len(self.outputs)), dtype=self.dtype)
+        if bool(blank.any()):
+            Y = torch.where(blank[:, None], torch.full_like(Y, float("nan")), Y)
+        return Y[:, 0] if len(self.outputs) == 1 else Y
+
+    # --- evaluation ---
+
+    def _memberships(self, X):
+        B = X.shape[0]
+        mu = [None] * len(self._rows)
+        for shape_type, rows in self._groups:
+            xs = X[:, [self._rows[r][0] for r in rows]]
+            if shape_type == "points":
+                vals = torch.stack([t_points(xs[:, k:k + 1], self.membership[self._rows[r][2]][None, :])[:, 0] for k, r in enumerate(rows)], dim=1)
+            else:
+                params = torch.stack([self.membership[self._rows[r][2]] for r in rows], dim=0)
+                vals = SHAPES[shape_type](xs, params)
+            for k, r in enumerate(rows):
+                mu[r] = vals[:, k]
+        return torch.stack(mu, dim=1) if mu else torch.zeros((B, 0), dtype=self.dtype)
+
+    def _antecedents(self, MU):
+        p = self.plan
+        rows = [a.row for a in p.atoms]
+        A = MU[:, rows] if rows else MU[:, :0]
+        power = torch.tensor([a.power for a in p.atoms], dtype=self.dtype)
+        if bool((power != 1).any()):
+            A = A ** power
+        neg = torch.tensor([a.negated for a in p.atoms], dtype=torch.bool)
+        if bool(neg.any()):
+            A = torch.where(neg, 1.0 - A, A)
+        W = A
+        k, n0 = 0, p.n_atoms
+        while k < len(p.nodes):
+            level, op = p.node_levels[k], p.nodes[k].op
+            j = k
+            while j < len(p.nodes) and p.node_levels[j] == level and p.nodes[j].op == op:
+                j += 1
+            kids = [W[:, [nd.children[c] for nd in p.nodes[k:j]]] for c in range(len(p.nodes[k].children))]
+            if op == "not":
+                val = 1.0 - kids[0]
+            elif op == "max" or (op == "or" and p.or_ == "max"):
+                val = torch.maximum(kids[0], kids[1])
+            elif op == "or":
+                val = kids[0] + kids[1] - kids[0] * kids[1]
+            elif p.and_ == "min":
+                val = torch.minimum(kids[0], kids[1])
+            else:
+                val = kids[0] * kids[1]
+            W = torch.cat([W, val], dim=1)
+            assert W.shape[1] == n0 + j
+            k = j
+        return W
+
+    def _strengths(self, W, units):
+        p = self.plan
+        width = max(len(m) for m in units.members)
+        idx = torch.tensor([[r for r, _ in m] + [0] * (width - len(m)) for m in units.members], dtype=torch.long)
+        wt = torch.tensor([[w for _, w in m] + [0.0] * (width - len(m)) for m in units.members], dtype=self.dtype)
+        F = W[:, idx] * wt  # [B, units, width]; padding contributes 0, neutral for max and sum
+        if p.system == "sugeno" or p.aggregation == "sum":
+            return F.sum(dim=2)
+        return F.amax(dim=2)
+
+    def _evaluate(self, X):
+        p = self.plan
+        B = X.shape[0]
+        MU = self._memberships(X)
+        W = self._antecedents(MU) if p.rows else MU
+        results = [None] * len(p.outputs)
+        for out in p.fuzzy_outputs:
+            units, shapes, keys, grid = self._outs[out.index]
+            params = [self.membership[key] for key in keys]
+            if not units.term:
+                results[out.index] = torch.full((B,), out.no_fire, dtype=self.dtype)
+                continue
+            S = self._strengths(W, units)
+            if p.system == "sugeno":
+                results[out.index] = self._sugeno(X, S, shapes, params, out)
+            elif self.defuzz == "exact":
+                results[out.index] = self._exact(S, shapes, params, out)
+            else:
+                results[out.index] = self._grid(S, shapes, params, grid, out)
+        values = {}
+        for inp in p.inputs:
+            values.setdefault(inp.name, X[:, inp.index])
+        for j in p.order:
+            out = p.outputs[j]
+            if isinstance(out, ExpressionOutputPlan):
+                env = dict(values)
+                for o in p.outputs:
+                    if results[o.index] is not None:
+                        env.setdefault(o.name, results[o.index])
+                results[j] = _expr(out.expression, env) + torch.zeros(B, dtype=self.dtype)
+        return torch.stack(results, dim=1)
+
+    def _sugeno(self, X, S, shapes, params, out):
+        z = []
+        for s, prm in zip(shapes, params):
+            if s.type == "constant":
+                z.append(prm[0] + 0 * X[:, 0])
+            else:
+                z.append(X @ prm[:-1] + prm[-1])
+        Z = torch.stack(z, dim=1)
+        num, den = (S * Z).sum(dim=1), S.sum(dim=1)
+        value = num if self.plan.defuzzifier == "wtsum" else num / torch.where(den != 0, den, torch.ones_like(den))
+        return torch.where(den != 0, value, torch.full_like(value, out.no_fire))
+
+    def _unit_mu(self, shapes, params, Y):
+        """Each unit's membership at points Y [..., P] -> [..., units, P] (one op per unit)."""
+        vals = []
+        for s, prm in zip(shapes, params):
+            flat = Y.reshape(-1, 1)
+            vals.append(SHAPES[s.type](flat, prm[None, :]).reshape(Y.shape))
+        return torch.stack(vals, dim=-2)
+
+    def _aggregate(self, S, M):
+        """S [B, U], M [B or 1, U, P] -> aggregated set [B, P]."""
+        p = self.plan
+        V = torch.minimum(S[:, :, None], M) if p.implication == "min" else S[:, :, None] * M
+        if p.aggregation == "max":
+            return V.amax(dim=1)
+        if p.aggregation == "sum":
+            return V.sum(dim=1)
+        return 1.0 - torch.prod(1.0 - V, dim=1)
+
+    def _grid(self, S, shapes, params, grid, out):
+        M = self._unit_mu(shapes, params, grid)[None]  # [1, U, S]
+        for u, s in enumerate(shapes):  # a singleton is a spike at its nearest sample
+            if s.type == "singleton":
+                spike = torch.zeros_like(grid)
+                spike[int(torch.argmin(torch.abs(grid - params[u][0])))] = 1.0
+                M = torch.cat([M[:, :u], spike[None, None], M[:, u + 1:]], dim=1)
+        AGG = self._aggregate(S, M)
+        method = self.plan.defuzzifier
+        if method == "centroid":
+            den = AGG.sum(dim=1)
+            value = (AGG @ grid) / torch.where(den > 0, den, torch.ones_like(den))
+            return torch.where(den > 0, value, torch.full_like(value, out.no_fire))
+        agg = AGG.detach().numpy().T
+        res = np.empty(agg.shape[1])
+        dz.MATLAB_DEFUZZIFIERS[method](agg, grid.numpy(), out.no_fire, res)
+        return torch.as_tensor(res, dtype=self.dtype)
+
+    def _exact(self, S, shapes, params, out):
+        lo, hi = out.lo, out.hi
+        B = S.shape[0]
+        segs = []  # (unit, x0, y0, x1, y1) as tensors
+        points = [torch.tensor([lo, hi], dtype=self.dtype)]
+        for u, (s, prm) in enumerate(zip(shapes, params)):
+            vs = _vertices(s.type, prm)
+            # beyond its ends a shape keeps its end values: flat segments out to the range ends
+            edge = torch.tensor([lo - 1.0, hi + 1.0], dtype=self.dtype)
+            vs = [(torch.minimum(vs[0][0], edge[0]), vs[0][1])] + vs + [(torch.maximum(vs[-1][0], edge[1]), vs[-1][1])]
+            points.append(torch.stack([v[0] for v in vs]))
+            for (x0, y0), (x1, y1) in zip(vs[:-1], vs[1:]):
+                segs.append((u, x0, y0, x1, y1))
+        cand = [torch.cat(points).clamp(lo, hi).expand(B, -1)]
+        levels = S  # [B, U]
+        for i, (u, x0, y0, x1, y1) in enumerate(segs):
+            dy = y1 - y0
+            inv = (x1 - x0) / _safe(dy)
+            # where this segment meets a clip level (min) or another scaled segment (prod, max)
+            if self.plan.implication == "min":
+                lv = levels if self.plan.aggregation == "max" else levels[:, u:u + 1]
+                y = x0 + (lv - y0) * inv
+                ok = (dy != 0) & (y > torch.minimum(x0, x1)) & (y < torch.maximum(x0, x1))
+                cand.append(torch.where(ok, y, torch.full_like(y, lo)))
+            if self.plan.aggregation == "max":
+                for (v, u0, w0, u1, w1) in segs[i + 1:]:
+                    if v == u:
+                        continue
+                    ka, kb = dy / _safe(x1 - x0), (w1 - w0) / _safe(u1 - u0)
+                    ca, cb = y0 - ka * x0, w0 - kb * u0
+                    sa = levels[:, u] if self.plan.implication == "prod" else torch.ones(B, dtype=self.dtype)
+                    sb = levels[:, v] if self.plan.implication == "prod" else torch.ones(B, dtype=self.dtype)
+                    den = sa * ka - sb * kb
+                    y = (sb * cb - sa * ca) / _safe(den)
+                    ok = (den != 0) & (y > torch.maximum(torch.minimum(x0, x1), torch.minimum(u0, u1))) & (y < torch.minimum(torch.maximum(x0, x1), torch.maximum(u0, u1)))
+                    cand.append(torch.where(ok, y, torch.full_like(y, lo))[:, None])
+        P = torch.sort(torch.cat([c if c.ndim == 2 else c[:, None] for c in cand], dim=1).clamp(lo, hi), dim=1).values
+        a, b = P[:, :-1], P[:, 1:]
+        h = b - a
+        G = torch.cat([a + GL[0] * h, a + GL[1] * h], dim=1)  # [B, 2K]
+        M = self._unit_mu(shapes, params, G)  # [B, U, 2K]
+        mu = self._aggregate(S, M)
+        K = a.shape[1]
+        f1, f2 = mu[:, :K], mu[:, K:]
+        area = (h * (f1 + f2) / 2).sum(dim=1)
+        c = (lo + hi) / 2
+        moment = (h * ((G[:, :K] - c) * f1 + (G[:, K:] - c) * f2) / 2).sum(dim=1)
+        if self.plan.defuzzifier != "centroid":
+            raise NotImplementedError("the torch backend's exact mode computes centroids; use the numpy backend for bisector/mom/som/lom")
+        value = c + moment / torch.where(area > 0, area, torch.ones_like(area))
+        return torch.where(area > 0, value, torch.full_like(value, out.no_fire))
+
+
+def _expr(e, env):
+    from fuzzyc import expression as ex
+
+    if isinstance(e, ex.Number):
+        return torch.tensor(float(e.value), dtype=torch.float64)
+    if isinstance(e, ex.Name):
+        return env[e.name]
+    if isinstance(e, ex.Negate):
+        return -_expr(e.operand, env)
+    if isinstance(e, ex.Binary):
+        a, b = _expr(e.left, env), _expr(e.right, env)
+        return {"+": torch.add, "-": torch.sub, "*": torch.mul, "/": torch.div, "^": torch.pow}[e.op](a, b)
+    args = [_expr(a, env) for a in e.args]
+    f = e.function
+    if f in ("min", "max"):
+        out = args[0]
+        for a in args[1:]:
+            out = torch.minimum(out, a) if f == "min" else torch.maximum(out, a)
+        return out
+    if f == "clip":
+        return torch.minimum(torch.maximum(args[0], args[1]), args[2])
+    return getattr(torch, f)(args[0])

@@ -1,0 +1,92 @@
+"""The torch backend equals the numpy kernel in float64 and is differentiable with respect to
+inputs and membership parameters."""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import fuzzyc
+from fuzzyc.membership import Bell, Gaussian, Sigmoid
+from fuzzyc.model import FuzzyOutput, Input, Operators, Rulebook, Term
+from fuzzyc.rules import And, Consequent, Is, Or, Rule
+from spec_paper import paper_rulebook
+from test_compiler_semantics import SETTINGS, _points, rulebooks
+
+torch = pytest.importorskip("torch")
+
+
+@pytest.mark.parametrize("mode", ["matlab", "exact"])
+def test_paper_torch_equals_numpy(mode):
+    rng = np.random.default_rng(0)
+    X = np.column_stack([rng.uniform(-0.05, 0.35, 500), rng.uniform(-0.35, 0.35, 500), rng.uniform(-1, 16, 500)])
+    ours = fuzzyc.compile(paper_rulebook(), defuzz=mode)(X)
+    theirs = fuzzyc.compile(paper_rulebook(), backend="torch", defuzz=mode)(torch.tensor(X))
+    np.testing.assert_allclose(theirs.detach().numpy(), ours, rtol=0, atol=1e-9)
+
+
+@SETTINGS
+@given(rulebooks(defuzzifiers=("centroid",)), st.integers(0, 1000))
+def test_generated_torch_equals_numpy_matlab_mode(rb, seed):
+    # points within 30% of the ranges: far out, firing strengths reach 1e-300 and the two
+    # libraries' exp/sigmoid underflow to 0 at different places (a no-fire either way)
+    X = _points(rb, 10, seed)[5:]
+    ours = fuzzyc.compile(rb)(X)
+    theirs = fuzzyc.compile(rb, backend="torch")(torch.tensor(X)).detach().numpy()
+    np.testing.assert_allclose(theirs, ours, rtol=0, atol=1e-9)
+
+
+@SETTINGS
+@given(rulebooks(smooth_out=False, defuzzifiers=("centroid",)), st.integers(0, 1000))
+def test_generated_torch_equals_numpy_exact_mode(rb, seed):
+    if rb.operators.aggregation == "probor":
+        rb = rb.model_copy(update={"operators": rb.operators.model_copy(update={"aggregation": "max"})})
+    X = _points(rb, 6, seed)[5:]
+    ours = fuzzyc.compile(rb, defuzz="exact")(X)
+    theirs = fuzzyc.compile(rb, backend="torch", defuzz="exact")(torch.tensor(X)).detach().numpy()
+    span = rb.outputs[0].range[1] - rb.outputs[0].range[0]
+    np.testing.assert_allclose(theirs, ours, rtol=0, atol=1e-9 * max(1.0, span))
+
+
+def _smooth_rulebook():
+    """Smooth shapes and operators everywhere, so gradcheck's finite differences apply."""
+    def T(n, m):
+        return Term(name=n, membership=m)
+
+    return Rulebook(
+        name="smooth",
+        operators=Operators(**{"and": "prod", "or": "probor"}, implication="prod", aggregation="sum"),
+        inputs=(
+            Input(name="x", range=(-1, 1), out_of_range="matlab", terms=(T("lo", Gaussian(sigma=0.5, c=-0.5)), T("hi", Bell(a=0.6, b=2.0, c=0.7)))),
+            Input(name="y", range=(0, 2), out_of_range="matlab", terms=(T("small", Sigmoid(a=-4.0, c=1.0)), T("big", Gaussian(sigma=0.7, c=1.6)))),
+        ),
+        outputs=(FuzzyOutput(name="z", range=(0, 1), terms=(T("a", Gaussian(sigma=0.2, c=0.2)), T("b", Bell(a=0.2, b=1.5, c=0.7)))),),
+        rules=(
+            Rule(antecedent=And(items=(Is(variable="x", term="lo"), Is(variable="y", term="small"))), consequents=(Consequent(variable="z", term="a"),)),
+            Rule(antecedent=Or(items=(Is(variable="x", term="hi"), Is(variable="y", term="big", hedges=("very",)))), consequents=(Consequent(variable="z", term="b"),), weight=0.8),
+        ),
+    )
+
+
+def test_gradcheck_inputs_and_membership_parameters():
+    k = fuzzyc.compile(_smooth_rulebook(), backend="torch")
+    X = torch.tensor([[-0.3, 0.5], [0.4, 1.2], [0.9, 1.9]], dtype=torch.float64, requires_grad=True)
+    assert torch.autograd.gradcheck(lambda X: k(X), (X,), eps=1e-6, atol=1e-6)
+    keys = list(k.membership)
+    assert len(keys) == 6
+
+    def by_params(*ps):
+        for key, p in zip(keys, ps):
+            k.membership[key] = p
+        return k(X.detach())
+
+    inputs = tuple(k.membership[key].detach().clone().requires_grad_(True) for key in keys)
+    assert torch.autograd.gradcheck(by_params, inputs, eps=1e-6, atol=1e-6)
+
+
+def test_paper_reward_has_gradients_for_tuning():
+    k = fuzzyc.compile(paper_rulebook(), backend="torch", defuzz="exact")
+    X = torch.tensor([[0.1, 0.05, 3.0], [0.25, -0.2, 9.0]], dtype=torch.float64)
+    k(X).sum().backward()
+    grads = [p.grad for p in k.parameters()]
+    assert any(g is not None and torch.any(g != 0) for g in grads)
