@@ -38,6 +38,7 @@ def assert_non_blank(image):
     (["--mf", "obstacle_distance"], (300, 420)),
     (["--surface", "obstacle_distance", "angular_speed"], (500, 1200)),
     (["--surface", "obstacle_distance", "linear_speed", "--hold", "angular_speed=-0.3", "--grid", "15", "--defuzz", "exact"], (500, 1200)),
+    (["--rules", "linear_speed=0.2", "angular_speed=-0.1", "obstacle_distance=5"], (930, 1040)),
 ])
 def test_plot_kinds_render(tmp_path, argv, size):
     out = tmp_path / "picture.png"
@@ -90,3 +91,18 @@ def test_constant_rulebook_surface_is_its_formula(tmp_path):
     rulebook = fuzzyc.load(RULEBOOKS / "constant.fz")
     X, Y, Z = surface_grid(fuzzyc.compile(rulebook), rulebook, "obstacle_distance", "linear_speed", {"angular_speed": 0.1}, 9, "reward")
     assert np.allclose(Z, 0.015 * X**2 + 2 * Y**2 - 0.3 * 0.1**2)
+
+
+def test_rule_viewer_shows_the_kernels_value_and_only_firing_rules():
+    import fuzzyc
+    from fuzzyc.compiler import explain
+    from fuzzyc.plot.ruleview import plot_rules
+
+    rulebook = fuzzyc.load(RULEBOOKS / "paper.fz")
+    point = {"linear_speed": 0.2, "angular_speed": -0.1, "obstacle_distance": 5.0}
+    fig = plot_rules(rulebook, point, "reward", "matlab")
+    expected = float(fuzzyc.compile(rulebook)(**{k: np.array([v]) for k, v in point.items()})[0])
+    assert f"reward = {expected:.4f} (matlab)" in [ax.get_title() for ax in fig.axes]
+    firing = sum(s > 0 for s in explain.firing_strengths(rulebook, point))
+    assert firing == 8
+    assert f"{firing} of 75 rules fire" in fig._suptitle.get_text()

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-HELP = "draw membership functions (--mf) or a control surface (--surface X Y)"
+HELP = "draw membership functions (--mf), a control surface (--surface X Y) or the rule viewer (--rules X=v ...)"
 FORMATS = (".png", ".svg", ".pdf")
 
 
@@ -14,6 +14,7 @@ def add_arguments(parser):
     kind = parser.add_mutually_exclusive_group(required=True)
     kind.add_argument("--mf", nargs="?", const="", metavar="VARIABLE", help="membership functions of every variable, or of VARIABLE")
     kind.add_argument("--surface", nargs=2, metavar=("X", "Y"), help="the output over inputs X and Y, the others held")
+    kind.add_argument("--rules", nargs="+", metavar="NAME=VALUE", help="rule viewer at one input point (unset inputs: mid-range)")
     parser.add_argument("-o", "--out", required=True, metavar="OUT", help="picture to write: .png, .svg or .pdf")
     parser.add_argument("--hold", nargs="+", default=[], metavar="NAME=VALUE", help="values of the inputs not on the surface's axes (default: mid-range)")
     parser.add_argument("--grid", type=int, default=41, metavar="N", help="surface samples per axis (default 41)")
@@ -64,8 +65,10 @@ def run(args) -> int:
     try:
         if args.mf is not None:
             fig = _memberships(rulebooks, args.mf or None)
-        else:
+        elif args.surface:
             fig = _surface(rulebooks[0], args)
+        else:
+            fig = _rules(rulebooks[0], args)
     except ValueError as exc:
         return _fail(str(exc))
     except PlotUnavailable as exc:
@@ -124,3 +127,10 @@ def _surface(rulebook, args):
         raise ValueError("--grid must be between 2 and 1000")
     kernel = fuzzyc.compile(rulebook, defuzz=args.defuzz)
     return plot_surface(rulebook, kernel, x, y, _held(rulebook, args.hold, (x, y)), args.grid, _output_name(rulebook, args.of), args.defuzz)
+
+
+def _rules(rulebook, args):
+    from fuzzyc.plot.ruleview import plot_rules
+
+    point = _held(rulebook, args.rules)
+    return plot_rules(rulebook, point, _output_name(rulebook, args.of), args.defuzz)

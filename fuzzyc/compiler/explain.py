@@ -10,7 +10,8 @@ from fuzzyc.compiler import membership_numpy as mfn
 from fuzzyc.rules import HEDGES, And, Is, Not
 
 
-def _value(node, rulebook, x: dict) -> float:
+def degree(node, rulebook, x: dict) -> float:
+    """Degree of an antecedent (an atom or a compound) at the point ``x`` (inputs after their policy)."""
     ops = rulebook.operators
     if isinstance(node, Is):
         var = rulebook.input(node.variable)
@@ -20,8 +21,8 @@ def _value(node, rulebook, x: dict) -> float:
             mu = mu ** HEDGES[hedge]
         return 1.0 - mu if node.negated else mu
     if isinstance(node, Not):
-        return 1.0 - _value(node.item, rulebook, x)
-    vals = [_value(i, rulebook, x) for i in node.items]
+        return 1.0 - degree(node.item, rulebook, x)
+    vals = [degree(i, rulebook, x) for i in node.items]
     out = vals[0]
     for v in vals[1:]:
         if isinstance(node, And):
@@ -33,7 +34,7 @@ def _value(node, rulebook, x: dict) -> float:
 
 def firing_strengths(rulebook, x: dict) -> list[float]:
     """Weighted firing strength of each rule of ``expanded_rules()``, inputs after their policy."""
-    return [r.weight * _value(r.antecedent, rulebook, x) for r in rulebook.expanded_rules()]
+    return [r.weight * degree(r.antecedent, rulebook, x) for r in rulebook.expanded_rules()]
 
 
 def term_strengths(rulebook, output, fire) -> list[float]:
