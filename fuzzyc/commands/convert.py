@@ -24,8 +24,9 @@ def add_arguments(parser):
 
 def run(args) -> int:
     from fuzzyc.atomic import write_text_atomic
+    from fuzzyc.commands import read_rulebook
     from fuzzyc.diagnostics import RulebookError
-    from fuzzyc.loader import extensions, format_of, loads, read_text, writers
+    from fuzzyc.loader import extensions, format_of, writers
     from fuzzyc.write_fz import comments_of, write_fz
 
     known = sorted(set(extensions().values()))
@@ -43,16 +44,8 @@ def run(args) -> int:
         print(f"fuzzyc convert: {out} exists; pass --force to replace it", file=sys.stderr)
         return 1
 
-    text, problems = read_text(args.source)
-    if text is None:
-        print(RulebookError(problems), file=sys.stderr)
-        return 1
-    source_format = format_of(args.source, args.source_format)
-    try:
-        rulebook = loads(text, source_format, args.source)
-    except RulebookError as err:
-        print(err, file=sys.stderr)
-        print(f"{args.source}: not converted: fix the errors first", file=sys.stderr)
+    rulebook, text, source_format = read_rulebook(args.source, args.source_format, "not converted")
+    if rulebook is None:
         return 1
 
     sources = {args.source: text}

@@ -26,21 +26,12 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-    from fuzzyc.diagnostics import RulebookError
-    from fuzzyc.loader import format_of, loads, read_text
+    from fuzzyc.commands import read_rulebook
     from fuzzyc.write_fz import comments_of, write_fz
     from fuzzyc.write_yaml import write_yaml
 
-    text, problems = read_text(args.file)
-    if text is None:
-        print(RulebookError(problems), file=sys.stderr)
-        return 1
-    source_format = format_of(args.file, args.source_format)
-    try:
-        rulebook = loads(text, source_format, args.file)
-    except RulebookError as err:
-        print(err, file=sys.stderr)
-        print(f"{args.file}: not formatted: fix the errors first", file=sys.stderr)
+    rulebook, text, source_format = read_rulebook(args.file, args.source_format, "not formatted")
+    if rulebook is None:
         return 1
     target = args.to or (source_format if source_format in ("fz", "yaml") else "fz")
     if target == "fz":
