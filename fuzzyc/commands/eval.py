@@ -21,7 +21,7 @@ def add_arguments(parser):
     parser.add_argument("file", metavar="FILE", help="rulebook file (.fz, .yaml, ...)")
     src = parser.add_mutually_exclusive_group()
     src.add_argument("--input", metavar="CSV", help="a CSV with one column per input, named after it")
-    src.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="one input value (repeat for each input)")
+    src.add_argument("--set", action="extend", nargs="+", default=[], metavar="NAME=VALUE", help="input values: --set a=1 b=2 (or repeat --set)")
     parser.add_argument("--output", metavar="CSV", help="write the inputs plus one column per output here (default: stdout)")
     parser.add_argument("--defuzz", choices=("matlab", "exact"), default="matlab", help="MATLAB's 101-sample defuzzification (default) or the exact one")
     parser.add_argument("--explain", action="store_true", help="for one point: each rule's firing strength, each term's aggregated strength, the value")
