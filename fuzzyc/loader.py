@@ -22,36 +22,24 @@ EXTENSIONS = {".fz": "fz", ".yaml": "yaml", ".yml": "yaml"}
 
 def readers():
     """Format name -> reader ``(text, path) -> (rulebook | None, diagnostics, dropped)``."""
+    from fuzzyc.interop import READERS
     from fuzzyc.read_fz import read_fz
     from fuzzyc.read_yaml import read_yaml
 
-    table = {"fz": read_fz, "yaml": read_yaml}
-    try:  # foreign formats, where present
-        from fuzzyc.interop import READERS
-    except ImportError:
-        READERS = {}
-    table.update(READERS)
-    return table
+    return {"fz": read_fz, "yaml": read_yaml, **READERS}
 
 
 def writers():
+    from fuzzyc.interop import WRITERS
     from fuzzyc.write_fz import write_fz
     from fuzzyc.write_yaml import write_yaml
 
-    table = {"fz": write_fz, "yaml": write_yaml}
-    try:
-        from fuzzyc.interop import WRITERS
-    except ImportError:
-        WRITERS = {}
-    table.update(WRITERS)
-    return table
+    return {"fz": write_fz, "yaml": write_yaml, **WRITERS}
 
 
 def extensions() -> dict[str, str]:
-    try:
-        from fuzzyc.interop import EXTENSIONS as FOREIGN
-    except ImportError:
-        FOREIGN = {}
+    from fuzzyc.interop import EXTENSIONS as FOREIGN
+
     return {**EXTENSIONS, **FOREIGN}
 
 

@@ -13,6 +13,7 @@ import math
 from fuzzyc.diagnostics import error, warning
 from fuzzyc.membership import SUGENO_SHAPES
 from fuzzyc.model import FuzzyOutput, Rulebook
+from fuzzyc.rules import leaves
 from fuzzyc.write_fz import number
 
 EVERYWHERE = ("gaussian", "gaussian2", "bell", "sigmoid", "dsigmoid", "psigmoid")
@@ -126,7 +127,7 @@ def check(rulebook: Rulebook, dropped: frozenset = frozenset()):
     broken = {v for v, _ in dropped}
     fuzzy_outputs = [v for v in rulebook.outputs if isinstance(v, FuzzyOutput)]
     undefaulted = [v.name for v in fuzzy_outputs if v.default is None]
-    used_inputs = {atom.variable for rule in rulebook.expanded_rules() for atom in _atoms(rule)}
+    used_inputs = {atom.variable for rule in rulebook.expanded_rules() for atom in leaves(rule.antecedent)}
     for var in (*rulebook.inputs, *fuzzy_outputs):
         if var.range is None or not all(math.isfinite(v) for v in var.range) or var.range[0] >= var.range[1]:
             continue
@@ -153,9 +154,3 @@ def check(rulebook: Rulebook, dropped: frozenset = frozenset()):
                         + " ha" + ("ve" if len(undefaulted) > 1 else "s") + " no default",
                         var.span, f"give each output a value for that case, e.g. 'output {undefaulted[0]} [...] default 0', or close the gap",
                         len(var.name))
-
-
-def _atoms(rule):
-    from fuzzyc.rules import leaves
-
-    return leaves(rule.antecedent)
