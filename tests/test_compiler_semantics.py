@@ -385,3 +385,24 @@ def test_expression_outputs_sugeno_and_crisp_inputs():
         assert got.shape == (5, 3)
         np.testing.assert_allclose(got, np.array([list(reference.evaluate(rb, {"d": a, "v": b}).values()) for a, b in X]), atol=1e-12)
         np.testing.assert_allclose(np.array([k(d=a, v=b) for a, b in X]), got, atol=1e-12)
+
+
+def test_exact_mode_survives_near_flat_output_pieces():
+    # A piece rising by 1e-200 over 4 units has slope^-1 ~ 1e200: its band polynomial once
+    # squared that (overflow -> NaN). Found by hypothesis on generated points() terms.
+    rb = fuzzyc.loads("""
+rulebook flat
+input x [0, 1]
+    lo: triangle(0, 0, 1)
+    hi: triangle(0, 1, 1)
+output y [0, 10]
+    creep: points((0, 0), (4, 1e-200), (6, 1), (10, 0))
+    top: triangle(5, 10, 10)
+if x is lo then y is creep
+if x is hi then y is top
+""")
+    X = np.linspace(0, 1, 11)[:, None]
+    exact = fuzzyc.compile(rb, defuzz="exact")(X)
+    want = _reference(rb, X, "exact")
+    assert np.all(np.isfinite(exact))
+    np.testing.assert_allclose(exact, want, rtol=0, atol=1e-7)

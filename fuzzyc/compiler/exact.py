@@ -30,6 +30,7 @@ from fuzzyc.compiler import membership_numpy as mfn
 
 MAX_SUBSETS = 64
 SMOOTH_TOLERANCE = 1e-12
+FLAT = 1e-12  # membership slopes below this count as flat steps
 
 
 @dataclass(frozen=True)
@@ -96,7 +97,9 @@ def _bands_of(segments, center):
             if min(v0, v1) >= top:
                 l0 += y1 - y0
                 m0 += (y1 * y1 - y0 * y0) / 2
-            elif max(v0, v1) <= h or v0 == v1:
+            elif max(v0, v1) <= h or abs(v1 - v0) <= FLAT:
+                # A near-flat piece is a step: its slope terms would overflow (r*r) and the
+                # band it spans is at most FLAT high, so the centroid moves by < FLAT * width.
                 continue
             elif v1 > v0:  # rising: {v > lambda} is (p, y1]
                 r = (y1 - y0) / (v1 - v0)
