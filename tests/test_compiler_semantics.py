@@ -197,7 +197,9 @@ def test_chunked_batch_equals_small_batches():
     X = np.column_stack([rng.uniform(-0.1, 0.4, 10_000), rng.uniform(-0.4, 0.4, 10_000), rng.uniform(-1, 16, 10_000)])
     whole = k(X)
     parts = np.concatenate([k(X[i:i + 777]) for i in range(0, len(X), 777)])
-    np.testing.assert_array_equal(whole, parts)
+    # equal to the last bit but for BLAS: its dot products may round a row at the tail of a
+    # block differently (FMA in the vector body, not in the tail)
+    np.testing.assert_allclose(whole, parts, rtol=1e-15, atol=0)  # a few ulp
 
 
 # --- scikit-fuzzy, where its semantics coincide with MATLAB's ---

@@ -2,11 +2,13 @@
 
 Two functions are generated:
 
-``evaluate(X, OUT)``
+``evaluate(X, OUT, ws)``
     ``X`` is ``[n_inputs, B]`` (inputs after their out-of-range policy), ``OUT`` is
-    ``[n_outputs, B]``. Rows of work buffers hold one membership degree, atom or antecedent node
+    ``[n_outputs, B]``; ``ws(name, *shape)`` hands out scratch buffers (a ``Workspace``, reused
+    across chunks and calls: fresh megabyte buffers per chunk cost more in page faults than the
+    arithmetic). Rows of work buffers hold one membership degree, atom or antecedent node
     each; every (level, op) of the antecedent DAG is one stacked ufunc call, every term's rules
-    one ``reduceat``, every run of the output grid one broadcast op per covering unit.
+    one padded ``reduce``, every run of the output grid one broadcast op per covering unit.
 ``evaluate_one(x0, x1, ...)``
     The same system on Python floats for a single row (no numpy call overhead), when every
     shape and defuzzifier has a scalar form; ``None`` otherwise.
@@ -70,6 +72,16 @@ class _Writer:
 
     def emit(self, line: str, indent: int = 1):
         self.lines.append("    " * indent + line)
+
+
+def _operand(buf: str, idx, w: _Writer, slot: str) -> str:
+    """Like ``_rows_ref`` but a gather goes into the scratch buffer ``slot`` (no allocation)."""
+    ref = _rows_ref(buf, idx, w)
+    if "[I" not in ref:
+        return ref
+    w.emit(f'{slot} = ws("{slot}", {len(idx)}, B)')
+    w.emit(f'np.take({buf}, {ref[len(buf) + 1:-1]}, axis=0, out={slot}, mode="clip")')
+    return slot
 
 
 def _rows_ref(buf: str, idx, w: _Writer) -> str:
@@ -176,18 +188,20 @@ class _Builder:
 
     def vectorised(self) -> list[str]:
         p, w = self.plan, self.w
-        w.lines.append("def evaluate(X, OUT):")
-        w.emit('"""X: [n_inputs, B] after the input policy; OUT: [n_outputs, B] (written)."""')
+        w.lines.append("def evaluate(X, OUT, ws):")
+        w.emit('"""X: [n_inputs, B] after the input policy; OUT: [n_outputs, B] (written); ws: scratch."""')
         w.emit("B = X.shape[1]")
         for i, inp in enumerate(p.inputs):
             w.emit(f"# X[{i}]: input {_comment(inp.name)}")
         plain = all(a.power == 1.0 and not a.negated for a in p.atoms) and [a.row for a in p.atoms] == list(range(len(p.rows)))
         n_work = self.n_atoms + len(p.nodes)
+        self.zero_row = n_work  # one row of zeros after the work rows pads rule groups
         if p.rows:
-            w.emit(f"W = np.empty(({max(n_work, 1)}, B))  # atoms, then antecedent nodes")
+            w.emit(f'W = ws("W", {n_work + 1}, B)  # atoms, then antecedent nodes, then zeros')
+            w.emit(f"W[{n_work}] = 0.0")
             mu = "W" if plain else "MU"
             if not plain:
-                w.emit(f"MU = np.empty(({len(p.rows)}, B))  # membership degrees")
+                w.emit(f'MU = ws("MU", {len(p.rows)}, B)  # membership degrees')
             self._memberships(mu)
             if not plain:
                 self._atoms()
@@ -219,8 +233,11 @@ class _Builder:
             col = lambda k: w.const(np.array([t[k] for t in tri], dtype=float).reshape(-1, 1))  # noqa: E731
             A, BA, Cc, CB = col(1), col(2), col(3), col(4)
             w.emit(f"# triangles, rows {tri_rows[0]}..{tri_rows[-1]}: max(min((x-a)/(b-a), (c-x)/(c-b)), 0)")
-            w.emit(f"XT = X[{xin}]")
-            w.emit(f"L = XT - {A}")
+            n = len(tri_rows)
+            w.emit(f'XT = ws("XT", {n}, B)')
+            w.emit(f'np.take(X, {xin}, axis=0, out=XT, mode="clip")')
+            w.emit(f'L = ws("L", {n}, B)')
+            w.emit(f"np.subtract(XT, {A}, out=L)")
             w.emit(f"np.divide(L, {BA}, out=L)")
             w.emit(f"R = np.subtract({Cc}, XT, out=XT)")
             w.emit(f"np.divide(R, {CB}, out=R)")
@@ -260,13 +277,14 @@ class _Builder:
                 j += 1
             group = nodes[k:j]
             target = f"W[{n0 + k}:{n0 + j}]"
-            kids = [_rows_ref("W", [n.children[c] for n in group], w) for c in range(len(group[0].children))]
+            kids = [_operand("W", [n.children[c] for n in group], w, f"G{c}") for c in range(len(group[0].children))]
             if op == "not":
                 w.emit(f"np.subtract(1.0, {kids[0]}, out={target})")
             elif len(kids) == 2:
                 fn = self._binary(op)
                 if fn == "probor":
-                    w.emit(f"T = {kids[0]} * {kids[1]}")
+                    w.emit(f'T = ws("T", {j - k}, B)')
+                    w.emit(f"np.multiply({kids[0]}, {kids[1]}, out=T)")
                     w.emit(f"np.add({kids[0]}, {kids[1]}, out={target})")
                     w.emit(f"np.subtract({target}, T, out={target})")
                 else:
@@ -289,20 +307,30 @@ class _Builder:
         units = self.units[out.index]
         roots = [root for members in units.members for root, _ in members]
         weights = [wt for members in units.members for _, wt in members]
-        starts = np.cumsum([0] + [len(m) for m in units.members[:-1]])
         merge = len(roots) != len(units.members)
         combine = "np.add" if (p.system == "sugeno" or p.aggregation == "sum") else "np.maximum"
-        src = _rows_ref("W", roots, w)
         if not merge:
+            src = _rows_ref("W", roots, w)
             if any(x != 1.0 for x in weights):
                 w.emit(f"np.multiply({src}, {w.const(np.array(weights).reshape(-1, 1))}, out={target})")
             else:
                 w.emit(f"{target}[...] = {src}")
             return
+        # Each unit's rules padded to the largest group with the zero row (neutral for max and
+        # add: strengths are >= 0), laid out [slot, unit] so one reduce over the leading axis
+        # combines them; ``reduceat`` along axis 0 is several times slower.
+        depth = max(len(m) for m in units.members)
+        index = np.full((depth, len(units.members)), self.zero_row, dtype=np.intp)
+        scale = np.zeros((depth, len(units.members), 1))
+        for u, members in enumerate(units.members):
+            for k, (root, wt) in enumerate(members):
+                index[k, u] = root
+                scale[k, u, 0] = wt
+        w.emit(f'F = ws("F", {depth}, {len(units.members)}, B)  # [slot, unit, B]')
+        w.emit(f'np.take(W, {w.const(index, "I")}, axis=0, out=F, mode="clip")')
         if any(x != 1.0 for x in weights):
-            w.emit(f"F = {src} * {w.const(np.array(weights).reshape(-1, 1))}")
-            src = "F"
-        w.emit(f"{combine}.reduceat({src}, {w.const(np.array(starts, dtype=np.intp), 'I')}, axis=0, out={target})")
+            w.emit(f"np.multiply(F, {w.const(scale)}, out=F)")
+        w.emit(f"{combine}.reduce(F, axis=0, out={target})")
 
     def _fuzzy_output(self, out: FuzzyOutputPlan):
         p, w = self.plan, self.w
@@ -321,11 +349,11 @@ class _Builder:
             self._bands_centroid(out, bands)
             return
         if self.defuzz == "exact":
-            w.emit(f"S = np.empty(({n}, B))")
+            w.emit(f'S = ws("S", {n}, B)')
             self._unit_strengths(out, "S")
             w.emit(f"exact_rows(S, PLAN_EXACT[{j}], OUT[{j}])")
             return
-        w.emit(f"S = np.empty(({n}, B))")
+        w.emit(f'S = ws("S", {n}, B)')
         self._unit_strengths(out, "S")
         self._grid(out)
 
@@ -335,10 +363,10 @@ class _Builder:
         grid, mu, runs = self.tables[j]
         impl = "np.minimum" if p.implication == "min" else "np.multiply"
         agg = {"max": "np.maximum", "sum": "np.add", "probor": "probor"}[p.aggregation]
-        w.emit(f"AGG = np.empty(({len(grid)}, B))  # aggregated output set on the grid")
+        w.emit(f'AGG = ws("AGG", {len(grid)}, B)  # aggregated output set on the grid')
         widest = max((r.stop - r.start for r in runs if len(r.units) > 1), default=0)
         if widest:
-            w.emit(f"T = np.empty(({widest}, B))")
+            w.emit(f'T = ws("T", {widest}, B)')
         for run in runs:
             a, b = run.start, run.stop
             if not run.units:
@@ -354,8 +382,10 @@ class _Builder:
                     else:
                         w.emit(f"{agg}(AGG[{a}:{b}], T[:{b - a}], out=AGG[{a}:{b}])")
         if p.defuzzifier == "centroid":
-            g2 = w.const(np.vstack([grid, np.ones_like(grid)]))
-            w.emit(f"ND = {g2} @ AGG")
+            # a matrix-vector product and a column sum beat one [2, n] @ [n, B] product
+            w.emit('ND = ws("ND", 2, B)')
+            w.emit(f"np.matmul({w.const(grid)}, AGG, out=ND[0])")
+            w.emit("np.sum(AGG, axis=0, out=ND[1])")
             w.emit(f"OUT[{j}] = {_num(out.no_fire)}")
             w.emit(f"np.divide(ND[0], ND[1], out=OUT[{j}], where=ND[1] > 0.0)")
         else:
@@ -366,7 +396,7 @@ class _Builder:
         j = out.index
         n = len(self.units[j].term)
         n_sub = n + len(bands.pairs)
-        w.emit(f"SUB = np.empty(({n_sub}, B))  # unit strengths, then min over overlapping subsets")
+        w.emit(f'SUB = ws("SUB", {n_sub}, B)  # unit strengths, then min over overlapping subsets')
         self._unit_strengths(out, f"SUB[:{n}]")
         index = {(u,): u for u in range(n)}
         for k, subset in enumerate(bands.pairs):
@@ -379,8 +409,8 @@ class _Builder:
             e = k
             while e < len(pairs) and len(pairs[e]) == size:
                 e += 1
-            left = _rows_ref("SUB", [index[s[:-1]] for s in pairs[k:e]], w)
-            right = _rows_ref("SUB", [s[-1] for s in pairs[k:e]], w)
+            left = _operand("SUB", [index[s[:-1]] for s in pairs[k:e]], w, "G0")
+            right = _operand("SUB", [s[-1] for s in pairs[k:e]], w, "G1")
             w.emit(f"np.minimum({left}, {right}, out=SUB[{n + k}:{n + e}])")
             k = e
         nb = len(bands.subset)
@@ -388,10 +418,10 @@ class _Builder:
             w.emit(f"OUT[{j}] = {_num(out.no_fire)}  # no term has any area in the range")
             return
         degree = 3 if np.any(bands.coef[:, 2 * nb:]) else (2 if np.any(bands.coef[:, nb:2 * nb]) else 1)
-        w.emit(f"P = np.empty(({degree * nb}, B))  # band offsets u, then u^2, u^3")
+        w.emit(f'P = ws("P", {degree * nb}, B)  # band offsets u, then u^2, u^3')
         src = _rows_ref("SUB", bands.subset, w)
         if "[I" in src:
-            w.emit(f"np.take(SUB, {src[4:-1]}, axis=0, out=P[:{nb}])")
+            w.emit(f'np.take(SUB, {src[4:-1]}, axis=0, out=P[:{nb}], mode="clip")')
         else:
             w.emit(f"P[:{nb}] = {src}")
         if np.any(bands.h0 != 0):
@@ -404,7 +434,8 @@ class _Builder:
         if degree >= 3:
             w.emit(f"np.multiply(P[{nb}:{2 * nb}], P[:{nb}], out=P[{2 * nb}:])")
         coef = w.const(np.ascontiguousarray(bands.coef[:, : degree * nb]))
-        w.emit(f"ND = {coef} @ P  # [moment about the centre, area]")
+        w.emit('ND = ws("ND", 2, B)')
+        w.emit(f"np.matmul({coef}, P, out=ND)  # [moment about the centre, area]")
         w.emit(f"OUT[{j}] = {_num(out.no_fire)}")
         w.emit(f"np.divide(ND[0], ND[1], out=OUT[{j}], where=ND[1] > 0.0)")
         w.emit(f"np.add(OUT[{j}], {_num(bands.center)}, out=OUT[{j}], where=ND[1] > 0.0)")
@@ -414,17 +445,20 @@ class _Builder:
         j = out.index
         units = self.units[j]
         n = len(units.term)
-        w.emit(f"S = np.empty(({n}, B))")
+        w.emit(f'S = ws("S", {n}, B)')
         self._unit_strengths(out, "S")
         shapes = [out.terms[t].shape for t in units.term]
         if all(s.type == "constant" for s in shapes):
             z = np.array([[float(s.value) for s in shapes], [1.0] * n])
-            w.emit(f"ND = {w.const(z)} @ S  # [sum w z, sum w]")
+            w.emit('ND = ws("ND", 2, B)')
+            w.emit(f"np.matmul({w.const(z)}, S, out=ND)  # [sum w z, sum w]")
         else:
             coef = np.array([[float(c) for c in s.coefficients] if s.type == "linear" else [0.0] * len(p.inputs) for s in shapes])
             const = np.array([float(s.constant) if s.type == "linear" else float(s.value) for s in shapes]).reshape(-1, 1)
-            w.emit(f"Z = {w.const(coef)} @ X + {w.const(const)}  # each term's output level")
-            w.emit("ND = np.empty((2, B))")
+            w.emit(f'Z = ws("Z", {n}, B)')
+            w.emit(f"np.matmul({w.const(coef)}, X, out=Z)")
+            w.emit(f"np.add(Z, {w.const(const)}, out=Z)  # each term's output level")
+            w.emit('ND = ws("ND", 2, B)')
             w.emit("np.multiply(S, Z, out=Z)")
             w.emit("np.sum(Z, axis=0, out=ND[0])")
             w.emit("np.sum(S, axis=0, out=ND[1])")

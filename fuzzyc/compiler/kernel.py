@@ -9,12 +9,16 @@ but ``nan`` raises ``InputError``.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
 
-CHUNK = 2048
-"""Rows per call of the generated code: the grid buffers (101 x CHUNK floats) stay in L2."""
+from fuzzyc.compiler.workspace import Workspace
+
+CHUNK = 4096
+"""Rows per call of the generated code: large enough that numpy's per-call overhead is small
+against the arithmetic, small enough that the scratch buffers stay a few megabytes."""
 
 
 class InputError(ValueError):
@@ -53,6 +57,7 @@ class Kernel:
         self._evaluate = namespace["evaluate"]
         self._evaluate_one = namespace.get("evaluate_one")
         self._errstate = generated.needs_errstate
+        self._local = threading.local()  # one Workspace per thread: kernels may be shared
         self._names = tuple(i.name for i in plan.inputs)
         self._index = {n: k for k, n in enumerate(self._names)}
         n = len(plan.inputs)
@@ -173,12 +178,18 @@ class Kernel:
             OUT[:, blank] = np.nan
         return result[0] if shape == () else result
 
+    def _workspace(self) -> Workspace:
+        ws = getattr(self._local, "ws", None)
+        if ws is None:
+            ws = self._local.ws = Workspace()
+        return ws
+
     def _run(self, X, OUT, B):
-        evaluate = self._evaluate
+        evaluate, ws = self._evaluate, self._workspace()
         for start in range(0, B, CHUNK):
             stop = min(start + CHUNK, B)
             Xc = self._prepare(X[:, start:stop])
-            evaluate(Xc, OUT[:, start:stop])
+            evaluate(Xc, OUT[:, start:stop], ws)
 
     def _row_one(self, values):
         """One row on floats with the policies applied in Python; None to take the array path."""

@@ -18,10 +18,12 @@ from fuzzyc.compiler import membership_numpy as mfn
 from fuzzyc.compiler.codegen import _comment, generate
 from fuzzyc.compiler.namespace import probor_into
 from fuzzyc.compiler.plan import build_plan
+from fuzzyc.compiler.workspace import Workspace
 
 FRONT = '''
 
-CHUNK = 2048
+CHUNK = 4096
+_WORKSPACE = Workspace()  # scratch buffers, reused across calls (not thread-safe: one per thread if needed)
 
 
 class InputError(ValueError):
@@ -56,7 +58,7 @@ def evaluate(X):
             for k, ((lo, hi), policy) in enumerate(zip(RANGES, POLICIES)):
                 x = XT[k, start:stop]
                 Xc[k] = x if policy == "matlab" else np.clip(np.where(np.isnan(x), lo, x), lo, hi)
-            _evaluate_chunk(Xc, OUT[:, start:stop])
+            _evaluate_chunk(Xc, OUT[:, start:stop], _WORKSPACE)
     OUT[:, blank] = np.nan
     return result
 
@@ -137,9 +139,10 @@ def module_source(rulebook, defuzz: str = "matlab") -> str:
             helpers.append(inspect.getsource(fn).replace(f"def {fn.__name__}(", f"def defuzz_{name}("))
     if "probor_into(" in gen.source:
         helpers.append(inspect.getsource(probor_into))
+    helpers.append(inspect.getsource(Workspace))
     text = "\n".join(out) + "\n" + "\n\n".join(helpers)
     # the shape functions call each other by their library names
     text = text.replace("sigmoid(x, a1", "mf_sigmoid(x, a1").replace("sigmoid(x, a2", "mf_sigmoid(x, a2")
     text = text.replace("return s_shape(x, a, b) * z_shape(x, c, d)", "return mf_s(x, a, b) * mf_z(x, c, d)")
-    body = gen.source.replace("def evaluate(X, OUT):", "def _evaluate_chunk(X, OUT):", 1)
+    body = gen.source.replace("def evaluate(X, OUT, ws):", "def _evaluate_chunk(X, OUT, ws):", 1)
     return text + "\n\n" + body + FRONT
