@@ -189,15 +189,18 @@ def time_peer(python: str, code: str, batches, budget: float, repeats: int, time
 
 
 def peak_memory(kind: str, batch: int) -> tuple[float, float]:
-    """(tracemalloc peak MB of one call, max RSS MB of the process) in a fresh subprocess."""
+    """(tracemalloc peak MB of one call, how far the call raised the process's max RSS, MB), in
+    a fresh subprocess; the RSS of the interpreter and its imports is not the kernel's."""
     code = textwrap.dedent(f"""
         import sys, json, tracemalloc, resource
         sys.path.insert(0, {str(REPO / 'benchmarks')!r})
         from bench_kernel import ours, inputs
         f = ours({kind!r}); X = inputs({batch})
         f(X[:10])
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
         tracemalloc.start(); f(X); peak = tracemalloc.get_traced_memory()[1]; tracemalloc.stop()
-        print(json.dumps([peak / 1e6, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3]))
+        grown = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before  # the high-water mark's rise
+        print(json.dumps([peak / 1e6, grown / 1e3]))
     """)
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
     if done.returncode:
@@ -265,7 +268,7 @@ def main(argv=None) -> int:
                 parts.append(f"batch {b}: {r['seconds'] / base[str(b)]['seconds']:,.1f}x")
         print(f"  vs {label:<20} " + ("; ".join(parts) if parts else "n/a"))
     print()
-    print("peak memory at batch 100000 (tracemalloc peak of one call / process max RSS):")
+    print("peak memory at batch 100000 (tracemalloc peak of one call / rise of the process max RSS during it):")
     for kind, label in (("matlab", "fuzzyc numpy matlab"), ("exact", "fuzzyc numpy exact"), ("torch", "fuzzyc torch matlab")):
         tm, rss = peak_memory(kind, 100_000)
         print(f"  {label:<22} {tm:8.1f} MB / {rss:8.1f} MB")

@@ -7,6 +7,7 @@ one kernel call. The kernel protocol used here is exactly:
     kernel.inputs   # objects with .name, .signal, .range
     kernel.outputs  # objects with .name, .range
     kernel(X)       # X float64 [B, len(inputs)] -> [B] (one output) or [B, len(outputs)]
+    kernel.row(*v)  # one robot: floats in inputs order -> tuple of floats (optional)
 """
 from __future__ import annotations
 
@@ -75,9 +76,13 @@ class RewardFunction:
         self._column = names.index(reward_output) if len(names) > 1 else None
         self.range = tuple(kernel.outputs[names.index(reward_output)].range)
         self._row = np.zeros((1, len(self.signals)))  # the one-robot input row, reused
+        self._row_call = getattr(kernel, "row", None) if self.signals else None
 
     def one(self, signals: Mapping[str, float]) -> float:
         """Reward of one robot from a dict of float signals: one [1, k] kernel call."""
+        if self._row_call is not None:  # no numpy call on the way: a step's reward is one row
+            out = self._row_call(*[signals[name] for name in self.signals])
+            return float(out[self._column or 0])
         row = self._row
         for j, name in enumerate(self.signals):
             row[0, j] = signals[name]

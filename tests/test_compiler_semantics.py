@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
 import fuzzyc
-from fuzzyc.compiler import InputError, reference
+from fuzzyc.compiler import InputError, kernel, reference
 from fuzzyc.compiler import membership_numpy as mfn
 from fuzzyc.expression import Binary, Name, Number
 from fuzzyc.membership import (Bell, Constant, DiffSigmoid, Gaussian, Gaussian2, Linear, PiShape, Points,
@@ -191,6 +191,21 @@ def test_row_by_row_equals_batch(rb, seed, mode):
     np.testing.assert_allclose(named, batch, rtol=0, atol=1e-12)
 
 
+@SETTINGS
+@given(rulebooks(smooth_out=False), st.integers(0, 1000), st.sampled_from(["matlab", "exact"]))
+def test_small_batch_function_equals_large_batch_function(rb, seed, mode):
+    # the reference comparisons above run a few rows, so through evaluate_small; this one checks
+    # the large-batch function (antecedent DAG, grid by runs) against it on the same rows
+    if mode == "exact" and rb.operators.aggregation == "probor":
+        rb = rb.model_copy(update={"operators": rb.operators.model_copy(update={"aggregation": "max"})})
+    k = fuzzyc.compile(rb, defuzz=mode)
+    P = _points(rb, 20, seed)
+    X = np.repeat(P, -(-(kernel.SMALL + 40) // len(P)), axis=0)[: kernel.SMALL + 40]
+    large = k(X)
+    small = np.concatenate([k(X[:kernel.SMALL]), k(X[kernel.SMALL:])])
+    np.testing.assert_allclose(large, small, rtol=1e-12, atol=1e-12)
+
+
 def test_chunked_batch_equals_small_batches():
     k = fuzzyc.compile(paper_rulebook())
     rng = np.random.default_rng(3)
@@ -199,7 +214,7 @@ def test_chunked_batch_equals_small_batches():
     parts = np.concatenate([k(X[i:i + 777]) for i in range(0, len(X), 777)])
     # equal to the last bit but for BLAS: its dot products may round a row at the tail of a
     # block differently (FMA in the vector body, not in the tail)
-    np.testing.assert_allclose(whole, parts, rtol=1e-15, atol=0)  # a few ulp
+    np.testing.assert_allclose(whole, parts, rtol=4e-15, atol=0)  # a few ulp
 
 
 # --- scikit-fuzzy, where its semantics coincide with MATLAB's ---

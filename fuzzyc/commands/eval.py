@@ -105,7 +105,7 @@ def explain(rulebook, values: list[float], defuzz: str = "matlab") -> str:
     plan = kernel.plan
     row = np.array(values, dtype=float).reshape(1, -1)
     result = np.asarray(kernel(row)).reshape(-1)  # raises InputError per the policies
-    x = kernel._prepare(row.T)[:, 0]
+    x = kernel.prepare_inputs(row)[0]  # the values the rules see, after the input policies
     fire = firing_strengths(rulebook, {i.name: float(v) for i, v in zip(plan.inputs, x)})
     lines = ["inputs: " + ", ".join(f"{i.name} = {v:g}" + (f" (read as {xv:g})" if xv != v else "") for i, v, xv in zip(plan.inputs, values, x))]
     lines += ["", "rules, by firing strength:"]

@@ -9,6 +9,9 @@ Two functions are generated:
     arithmetic). Rows of work buffers hold one membership degree, atom or antecedent node
     each; every (level, op) of the antecedent DAG is one stacked ufunc call, every term's rules
     one padded ``reduce``, every run of the output grid one broadcast op per covering unit.
+``evaluate_small(X, OUT, ws)``
+    The same for a few rows (the Kernel's choice below ``SMALL`` rows): fewer, larger numpy
+    calls, since at 64 rows each call costs more than its arithmetic.
 ``evaluate_one(x0, x1, ...)``
     The same system on Python floats for a single row (no numpy call overhead), when every
     shape and defuzzifier has a scalar form; ``None`` otherwise.
@@ -154,11 +157,16 @@ def _expr(e, name_of) -> str:
     raise TypeError(type(e))
 
 
+MAX_CHAINS = 256  # AND chains per rule in the small function's flat form
+MAX_TRIE = 4096  # trie nodes over all rules for the one-row function's sparse walk
+
+
 class _Builder:
     def __init__(self, plan: Plan, defuzz: str):
         self.plan = plan
         self.defuzz = defuzz
         self.w = _Writer()
+        self.small, self.flat, self.sparse = False, None, False
         self.n_atoms = plan.n_atoms
         self.units = {}
         self.tables = {}
@@ -186,26 +194,36 @@ class _Builder:
 
     # --- the vectorised function ---
 
-    def vectorised(self) -> list[str]:
+    def vectorised(self, small: bool = False) -> list[str]:
+        """``evaluate`` (large chunks: the antecedent DAG and the grid run by run keep the
+        arithmetic small) or ``evaluate_small`` (few rows: numpy's per-call overhead dominates,
+        so rules and the grid become a handful of whole-array gathers and reductions)."""
         p, w = self.plan, self.w
-        w.lines.append("def evaluate(X, OUT, ws):")
+        self.small = small
+        self.flat = self._flat_rules() if small else None
+        w.lines.append(f"def evaluate{'_small' if small else ''}(X, OUT, ws):")
         w.emit('"""X: [n_inputs, B] after the input policy; OUT: [n_outputs, B] (written); ws: scratch."""')
         w.emit("B = X.shape[1]")
         for i, inp in enumerate(p.inputs):
             w.emit(f"# X[{i}]: input {_comment(inp.name)}")
         plain = all(a.power == 1.0 and not a.negated for a in p.atoms) and [a.row for a in p.atoms] == list(range(len(p.rows)))
-        n_work = self.n_atoms + len(p.nodes)
-        self.zero_row = n_work  # one row of zeros after the work rows pads rule groups
+        n_work = self.n_atoms + (0 if self.flat else len(p.nodes))
+        self.zero_row = n_work  # a row of zeros after the work rows pads rule groups
+        self.ones_row = n_work + 1  # and a row of ones pads short AND chains (flat rules only)
         if p.rows:
-            w.emit(f'W = ws("W", {n_work + 1}, B)  # atoms, then antecedent nodes, then zeros')
+            extra = 2 if self.flat else 1
+            w.emit(f'W = ws("W{extra}", {n_work + extra}, B)  # atoms, {"" if self.flat else "antecedent nodes, "}then padding rows')
             w.emit(f"W[{n_work}] = 0.0")
+            if self.flat:
+                w.emit(f"W[{n_work + 1}] = 1.0")
             mu = "W" if plain else "MU"
             if not plain:
                 w.emit(f'MU = ws("MU", {len(p.rows)}, B)  # membership degrees')
             self._memberships(mu)
             if not plain:
                 self._atoms()
-            self._nodes()
+            if not self.flat:
+                self._nodes()
         for out in p.outputs:
             if isinstance(out, FuzzyOutputPlan):
                 self._fuzzy_output(out)
@@ -225,28 +243,65 @@ class _Builder:
             names.setdefault(o.name, f"OUT[{o.index}]")
         return _expr(out.expression, lambda n: names[n])
 
+    def _flat_rules(self):
+        """Each rule root as min-AND chains of atoms (its disjunctive normal form: the planner
+        factors a table's rules into OR nodes, and max over a unit's rules absorbs the ORs
+        again), or None where that does not hold (NOT over a node, product AND, probabilistic
+        OR, sum aggregation, a form too large): then the small function walks the DAG too."""
+        p = self.plan
+        max_combine = not (p.system == "sugeno" or p.aggregation == "sum")
+        if p.and_ != "min" or not max_combine:
+            return None
+        n0 = self.n_atoms
+
+        def chains(i):
+            if i < n0:
+                return [(i,)]
+            node = p.nodes[i - n0]
+            kids = [chains(c) for c in node.children]
+            if node.op == "and":
+                out = [()]
+                for options in kids:
+                    out = [a + b for a in out for b in options]
+            elif node.op == "max" or (node.op == "or" and p.or_ == "max"):
+                out = [c for options in kids for c in options]
+            else:
+                raise LookupError
+            if len(out) > MAX_CHAINS:
+                raise LookupError
+            return out
+
+        flat = {}
+        try:
+            for units in self.units.values():
+                for members in units.members:
+                    for root, _ in members:
+                        flat[root] = [sorted(set(c)) for c in chains(root)]
+        except LookupError:
+            return None
+        return flat
+
     def _memberships(self, mu: str):
         p, w = self.plan, self.w
         tri_rows, tri = _stacked_triangles(p)
         if tri_rows:
-            xin = w.const(np.array([t[0] for t in tri], dtype=np.intp), "I")
-            col = lambda k: w.const(np.array([t[k] for t in tri], dtype=float).reshape(-1, 1))  # noqa: E731
-            A, BA, Cc, CB = col(1), col(2), col(3), col(4)
-            w.emit(f"# triangles, rows {tri_rows[0]}..{tri_rows[-1]}: max(min((x-a)/(b-a), (c-x)/(c-b)), 0)")
+            # Both sides in one pass: (c-x)/(c-b) is (x-c)/(b-c) to the last bit (negating
+            # both operands of a subtraction or division is exact).
             n = len(tri_rows)
-            w.emit(f'XT = ws("XT", {n}, B)')
-            w.emit(f'np.take(X, {xin}, axis=0, out=XT, mode="clip")')
-            w.emit(f'L = ws("L", {n}, B)')
-            w.emit(f"np.subtract(XT, {A}, out=L)")
-            w.emit(f"np.divide(L, {BA}, out=L)")
-            w.emit(f"R = np.subtract({Cc}, XT, out=XT)")
-            w.emit(f"np.divide(R, {CB}, out=R)")
-            w.emit("np.minimum(L, R, out=L)")
+            xin = w.const(np.array([t[0] for t in tri] * 2, dtype=np.intp), "I")
+            shift = w.const(np.array([t[1] for t in tri] + [t[3] for t in tri], dtype=float).reshape(-1, 1))
+            slope = w.const(np.array([t[2] for t in tri] + [-t[4] for t in tri], dtype=float).reshape(-1, 1))
+            w.emit(f"# triangles, rows {tri_rows[0]}..{tri_rows[-1]}: max(min((x-a)/(b-a), (c-x)/(c-b)), 0)")
+            w.emit(f'LR = ws("LR", {2 * n}, B)')
+            w.emit(f'np.take(X, {xin}, axis=0, out=LR, mode="clip")')
+            w.emit(f"np.subtract(LR, {shift}, out=LR)")
+            w.emit(f"np.divide(LR, {slope}, out=LR)")
+            w.emit(f"np.minimum(LR[:{n}], LR[{n}:], out=LR[:{n}])")
             target = _rows_ref(mu, tri_rows, w)
             if "[I" in target:
-                w.emit(f"{target} = np.maximum(L, 0.0, out=L)")
+                w.emit(f"{target} = np.maximum(LR[:{n}], 0.0, out=LR[:{n}])")
             else:
-                w.emit(f"np.maximum(L, 0.0, out={target})")
+                w.emit(f"np.maximum(LR[:{n}], 0.0, out={target})")
         done = set(tri_rows)
         for r, row in enumerate(p.rows):
             if r in done:
@@ -309,6 +364,9 @@ class _Builder:
         weights = [wt for members in units.members for _, wt in members]
         merge = len(roots) != len(units.members)
         combine = "np.add" if (p.system == "sugeno" or p.aggregation == "sum") else "np.maximum"
+        if self.flat:
+            self._flat_strengths(units, combine, target)
+            return
         if not merge:
             src = _rows_ref("W", roots, w)
             if any(x != 1.0 for x in weights):
@@ -329,6 +387,27 @@ class _Builder:
         w.emit(f'F = ws("F", {depth}, {len(units.members)}, B)  # [slot, unit, B]')
         w.emit(f'np.take(W, {w.const(index, "I")}, axis=0, out=F, mode="clip")')
         if any(x != 1.0 for x in weights):
+            w.emit(f"np.multiply(F, {w.const(scale)}, out=F)")
+        w.emit(f"{combine}.reduce(F, axis=0, out={target})")
+
+    def _flat_strengths(self, units, combine: str, target: str):
+        """[atom, chain, unit] gather, min over atoms, weights, max over a unit's chains."""
+        w = self.w
+        per_unit = [[(chain, wt) for root, wt in members for chain in self.flat[root]] for members in units.members]
+        arity = max(len(chain) for slots in per_unit for chain, _ in slots)
+        depth = max(len(slots) for slots in per_unit)
+        n = len(per_unit)
+        index = np.full((arity, depth, n), self.zero_row, dtype=np.intp)
+        scale = np.zeros((depth, n, 1))
+        for u, slots in enumerate(per_unit):
+            for k, (chain, wt) in enumerate(slots):
+                index[:, k, u] = chain + [self.ones_row] * (arity - len(chain))
+                scale[k, u, 0] = wt
+        w.emit(f'FA = ws("FA", {arity}, {depth}, {n}, B)  # [atom, chain, unit, B]')
+        w.emit(f'np.take(W, {w.const(index, "I")}, axis=0, out=FA, mode="clip")')
+        w.emit(f'F = ws("F", {depth}, {n}, B)')
+        w.emit("np.minimum.reduce(FA, axis=0, out=F)")
+        if any(wt != 1.0 for slots in per_unit for _, wt in slots):
             w.emit(f"np.multiply(F, {w.const(scale)}, out=F)")
         w.emit(f"{combine}.reduce(F, axis=0, out={target})")
 
@@ -353,8 +432,13 @@ class _Builder:
             self._unit_strengths(out, "S")
             w.emit(f"exact_rows(S, PLAN_EXACT[{j}], OUT[{j}])")
             return
-        w.emit(f'S = ws("S", {n}, B)')
-        self._unit_strengths(out, "S")
+        if self.small:
+            w.emit(f'S = ws("S0", {n + 1}, B)  # unit strengths, then a zero row')
+            w.emit(f"S[{n}] = 0.0")
+            self._unit_strengths(out, f"S[:{n}]")
+        else:
+            w.emit(f'S = ws("S", {n}, B)')
+            self._unit_strengths(out, "S")
         self._grid(out)
 
     def _grid(self, out: FuzzyOutputPlan):
@@ -364,6 +448,36 @@ class _Builder:
         impl = "np.minimum" if p.implication == "min" else "np.multiply"
         agg = {"max": "np.maximum", "sum": "np.add", "probor": "probor"}[p.aggregation]
         w.emit(f'AGG = ws("AGG", {len(grid)}, B)  # aggregated output set on the grid')
+        if self.small:
+            self._grid_by_cover(mu, impl, agg)
+        else:
+            self._grid_by_runs(mu, runs, impl, agg)
+        self._grid_defuzz(out, grid)
+
+    def _grid_by_cover(self, mu, impl: str, agg: str):
+        """Every grid point at once: gather the strengths of the units covering it (padded with
+        the zero row), implication against their memberships, aggregate over the cover."""
+        w = self.w
+        n, g = mu.shape
+        covers = [np.flatnonzero(mu[:, k] != 0) for k in range(g)]
+        depth = max(1, max(len(c) for c in covers))
+        index = np.full((depth, g), n, dtype=np.intp)
+        level = np.zeros((depth, g, 1))
+        for k, cover in enumerate(covers):
+            index[: len(cover), k] = cover
+            level[: len(cover), k, 0] = mu[cover, k]
+        w.emit(f'H = ws("H", {depth}, {g}, B)  # [covering unit, grid point, B]')
+        w.emit(f'np.take(S, {w.const(index, "I")}, axis=0, out=H, mode="clip")')
+        w.emit(f"{impl}(H, {w.const(level)}, out=H)")
+        if agg == "probor":
+            w.emit("AGG[...] = H[0]")
+            for k in range(1, depth):
+                w.emit(f"probor_into(AGG, H[{k}])")
+        else:
+            w.emit(f"{agg}.reduce(H, axis=0, out=AGG)")
+
+    def _grid_by_runs(self, mu, runs, impl: str, agg: str):
+        w = self.w
         widest = max((r.stop - r.start for r in runs if len(r.units) > 1), default=0)
         if widest:
             w.emit(f'T = ws("T", {widest}, B)')
@@ -381,11 +495,15 @@ class _Builder:
                         w.emit(f"probor_into(AGG[{a}:{b}], T[:{b - a}])")
                     else:
                         w.emit(f"{agg}(AGG[{a}:{b}], T[:{b - a}], out=AGG[{a}:{b}])")
+
+    def _grid_defuzz(self, out: FuzzyOutputPlan, grid):
+        p, w = self.plan, self.w
+        j = out.index
         if p.defuzzifier == "centroid":
-            # a matrix-vector product and a column sum beat one [2, n] @ [n, B] product
+            # two matrix-vector products beat one [2, n] @ [n, B] product and a column sum
             w.emit('ND = ws("ND", 2, B)')
             w.emit(f"np.matmul({w.const(grid)}, AGG, out=ND[0])")
-            w.emit("np.sum(AGG, axis=0, out=ND[1])")
+            w.emit(f"np.matmul({w.const(np.ones_like(grid))}, AGG, out=ND[1])")
             w.emit(f"OUT[{j}] = {_num(out.no_fire)}")
             w.emit(f"np.divide(ND[0], ND[1], out=OUT[{j}], where=ND[1] > 0.0)")
         else:
@@ -505,18 +623,12 @@ class _Builder:
             if atom.negated:
                 e = f"1.0 - {e}"
             w.emit(f"w{a} = {e}")
-        n0 = self.n_atoms
-        for k, node in enumerate(p.nodes):
-            c = [f"w{i}" for i in node.children]
-            if node.op == "not":
-                e = f"1.0 - {c[0]}"
-            elif node.op == "max":
-                e = f"({c[0]} if {c[0]} > {c[1]} else {c[1]})"
-            elif node.op == "and":
-                e = f"({c[0]} if {c[0]} < {c[1]} else {c[1]})" if p.and_ == "min" else f"{c[0]} * {c[1]}"
-            else:
-                e = f"({c[0]} if {c[0]} > {c[1]} else {c[1]})" if p.or_ == "max" else f"{c[0]} + {c[1]} - {c[0]} * {c[1]}"
-            w.emit(f"w{n0 + k} = {e}")
+        self.flat = self._flat_rules()
+        if self.flat is not None and self._trie_size() <= MAX_TRIE:
+            self.sparse = True  # unit strengths by the rule trie, below
+        else:
+            self.sparse = False
+            self._scalar_nodes()
         results = {}
         for out in p.fuzzy_outputs:
             results[out.index] = self._scalar_output(out)
@@ -532,12 +644,68 @@ class _Builder:
         w.emit("return (" + "".join(f"o{o.index}, " for o in p.outputs) + ")")
         return w.lines
 
+    def _chains(self, out: FuzzyOutputPlan):
+        """(unit, weight, atoms ordered by input) for every AND chain of the output's rules."""
+        rows_input = {a: self.plan.rows[atom.row].input for a, atom in enumerate(self.plan.atoms)}
+        return [(u, wt, tuple(sorted(chain, key=lambda a: (rows_input[a], a))))
+                for u, members in enumerate(self.units[out.index].members)
+                for root, wt in members for chain in self.flat[root]]
+
+    def _trie_size(self) -> int:
+        return sum(len({c[:k] for _, _, c in self._chains(out)} ) for out in self.plan.fuzzy_outputs
+                   for k in range(1, 1 + max((len(c) for _, _, c in self._chains(out)), default=0)))
+
+    def _scalar_sparse_strengths(self, out: FuzzyOutputPlan) -> list[str]:
+        """Unit strengths walking a trie of the rules' AND chains: a branch is entered only when
+        its atom is nonzero (min with 0 is 0, and max over a unit starts at 0), so a row where
+        each input has two nonzero terms visits a handful of the rules."""
+        w = self.w
+        j = out.index
+        names = [f"s{j}_{u}" for u in range(len(self.units[j].members))]
+        w.emit(" = ".join(names) + " = 0.0")
+        chains = self._chains(out)
+
+        def emit(prefix, depth, running):
+            here = [(u, wt) for u, wt, c in chains if c == prefix]
+            for u, wt in here:
+                v = running if wt == 1.0 else f"{_num(wt)} * {running}"
+                w.emit(f"if {v} > {names[u]}:", depth)
+                w.emit(f"{names[u]} = {v}", depth + 1)
+            nexts = sorted({c[len(prefix)] for _, _, c in chains if len(c) > len(prefix) and c[:len(prefix)] == prefix})
+            for a in nexts:
+                w.emit(f"if w{a} > 0.0:", depth)
+                t = f"w{a}" if not prefix else f"t{len(prefix)}"
+                if prefix:
+                    w.emit(f"{t} = {running} if {running} < w{a} else w{a}", depth + 1)
+                emit(prefix + (a,), depth + 1, t)
+
+        emit((), 1, None)
+        return names
+
+    def _scalar_nodes(self):
+        p, w = self.plan, self.w
+        n0 = self.n_atoms
+        for k, node in enumerate(p.nodes):
+            c = [f"w{i}" for i in node.children]
+            if node.op == "not":
+                e = f"1.0 - {c[0]}"
+            elif node.op == "max":
+                e = f"({c[0]} if {c[0]} > {c[1]} else {c[1]})"
+            elif node.op == "and":
+                e = f"({c[0]} if {c[0]} < {c[1]} else {c[1]})" if p.and_ == "min" else f"{c[0]} * {c[1]}"
+            else:
+                e = f"({c[0]} if {c[0]} > {c[1]} else {c[1]})" if p.or_ == "max" else f"{c[0]} + {c[1]} - {c[0]} * {c[1]}"
+            w.emit(f"w{n0 + k} = {e}")
+
     def _scalar_mf(self, s, x):
         t = s.type
         if t == "triangle":
             a, b, c = (float(v) for v in s.params())
             if a < b < c:
-                return f"max(min(({x} - {_num(a)}) / {_num(b - a)}, ({_num(c)} - {x}) / {_num(c - b)}), 0.0)"
+                # max(min(L, R), 0) by cases: L <= 1 <= R up to b and R < 1 < L after it, so
+                # each case is the toolbox's value to the bit, with one division instead of two
+                return (f"(({x} - {_num(a)}) / {_num(b - a)} if {_num(a)} < {x} <= {_num(b)} else "
+                        f"(({_num(c)} - {x}) / {_num(c - b)} if {_num(b)} < {x} < {_num(c)} else 0.0))")
             e = "0.0"
             if b != c:
                 e = f"(({_num(c)} - {x}) / {_num(c - b)} if {_num(b)} < {x} < {_num(c)} else {e})"
@@ -555,6 +723,8 @@ class _Builder:
         raise AssertionError(t)
 
     def _scalar_strengths(self, out: FuzzyOutputPlan) -> list[str]:
+        if self.sparse:
+            return self._scalar_sparse_strengths(out)
         p, w = self.plan, self.w
         units = self.units[out.index]
         names = []
@@ -651,7 +821,9 @@ HEADER = '''"""Generated by fuzzyc from rulebook {name}: do not edit (regenerate
 def generate(plan: Plan, defuzz: str) -> Generated:
     """Source text (and its constants) for a plan in ``matlab`` or ``exact`` mode."""
     b = _Builder(plan, defuzz)
-    lines = b.vectorised()
+    b.vectorised()
+    b.w.lines.append("")
+    lines = b.vectorised(small=True)
     has_scalar = b.scalar_supported()
     if has_scalar:
         lines = b.scalar()

@@ -16,9 +16,13 @@ import numpy as np
 
 from fuzzyc.compiler.workspace import Workspace
 
-CHUNK = 4096
+CHUNK = 2048
 """Rows per call of the generated code: large enough that numpy's per-call overhead is small
 against the arithmetic, small enough that the scratch buffers stay a few megabytes."""
+
+
+SMALL = 384
+"""Up to this many rows a call takes ``evaluate_small`` (fewer numpy calls, more arithmetic)."""
 
 
 class InputError(ValueError):
@@ -55,6 +59,7 @@ class Kernel:
         self.backend = backend
         self.plan = plan
         self._evaluate = namespace["evaluate"]
+        self._evaluate_small = namespace.get("evaluate_small", self._evaluate)
         self._evaluate_one = namespace.get("evaluate_one")
         self._errstate = generated.needs_errstate
         self._local = threading.local()  # one Workspace per thread: kernels may be shared
@@ -117,11 +122,14 @@ class Kernel:
 
     # --- policies ---
 
-    def _check(self, X) -> np.ndarray | None:
-        """Raise for NaN (non-nan policies) and out-of-range (error policy); return the mask of
-        rows to blank under the nan policy, or None."""
+    def _prepare(self, X):
+        """Contiguous [n, B] inputs after the policies, and the rows to blank (nan policy) or
+        None. Raises for NaN (all policies but nan) and out-of-range values (error policy)."""
+        Xc = np.empty(X.shape)
+        np.maximum(X, self._clip_lo, out=Xc)  # NaN survives both: it is checked after
+        np.minimum(Xc, self._clip_hi, out=Xc)
         if self._strict_inputs:
-            rows = X if len(self._strict_inputs) == self._n else X[list(self._strict_inputs)]
+            rows = Xc if len(self._strict_inputs) == self._n else Xc[list(self._strict_inputs)]
             if np.isnan(np.min(rows)):  # one pass; NaN propagates through min
                 for k in self._strict_inputs:
                     bad = np.isnan(X[k])
@@ -138,19 +146,14 @@ class Kernel:
             lo, hi = self._lo[k, 0], self._hi[k, 0]
             bad = ~((X[k] >= lo) & (X[k] <= hi))
             blank = bad if blank is None else (blank | bad)
-        return blank
+            np.copyto(Xc[k], lo, where=np.isnan(Xc[k]))  # evaluated clipped, then blanked
+        return Xc, blank
 
-    def _prepare(self, X) -> np.ndarray:
-        """Contiguous [n, B] inputs after clipping (NaN under the nan policy read as lo)."""
-        Xc = np.empty(X.shape)
-        for k, bounds in enumerate(self._scalar_bounds):
-            if bounds is None:
-                Xc[k] = X[k]
-            else:
-                np.clip(X[k], bounds[0], bounds[1], out=Xc[k])
-        for k in self._nan_inputs:
-            np.copyto(Xc[k], self._lo[k, 0], where=np.isnan(Xc[k]))
-        return Xc
+    def prepare_inputs(self, X) -> np.ndarray:
+        """[B, n_inputs] -> the values the rules see after each input's policy (NaN under the
+        nan policy reads as the range's low end); raises InputError as a call would."""
+        Xc, _ = self._prepare(np.asarray(X, dtype=float).T)
+        return Xc.T
 
     # --- calling ---
 
@@ -166,14 +169,14 @@ class Kernel:
             if fast is not None:
                 out = np.array(fast)
                 return out if self._n_out == 1 else out.reshape(1, -1)
-        blank = self._check(X)
+        Xc, blank = self._prepare(X)
         result = np.empty((B, self._n_out)) if self._n_out > 1 else np.empty(B)
         OUT = result.T if self._n_out > 1 else result.reshape(1, B)
         if self._errstate:
             with np.errstate(all="ignore"):
-                self._run(X, OUT, B)
+                self._run(Xc, OUT, B)
         else:
-            self._run(X, OUT, B)
+            self._run(Xc, OUT, B)
         if blank is not None and blank.any():
             OUT[:, blank] = np.nan
         return result[0] if shape == () else result
@@ -184,12 +187,31 @@ class Kernel:
             ws = self._local.ws = Workspace()
         return ws
 
-    def _run(self, X, OUT, B):
-        evaluate, ws = self._evaluate, self._workspace()
+    def _run(self, Xc, OUT, B):
+        ws = self._workspace()
+        if B <= SMALL:
+            self._evaluate_small(Xc, OUT, ws)
+            return
         for start in range(0, B, CHUNK):
             stop = min(start + CHUNK, B)
-            Xc = self._prepare(X[:, start:stop])
-            evaluate(Xc, OUT[:, start:stop], ws)
+            self._evaluate(Xc[:, start:stop], OUT[:, start:stop], ws)
+
+    def row(self, *values) -> tuple:
+        """One row of numbers in ``inputs`` order -> a tuple of floats, one per output.
+
+        The cheap path for one robot in a control loop: where the rulebook has a scalar form it
+        runs on Python floats with no numpy call at all; otherwise (and for values the scalar
+        path leaves to the array path: NaN, inf, out of range under a strict policy) it is
+        ``kernel(X)`` on a one-row X, with the same errors.
+        """
+        if len(values) != self._n:
+            raise TypeError(f"row() takes {self._n} values ({', '.join(self._names)}), got {len(values)}")
+        if self._evaluate_one is not None:
+            out = self._row_one(values)
+            if out is not None:
+                return out
+        y = self(np.array([values], dtype=float))
+        return tuple(float(v) for v in np.reshape(y, -1))
 
     def _row_one(self, values):
         """One row on floats with the policies applied in Python; None to take the array path."""

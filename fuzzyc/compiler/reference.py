@@ -2,7 +2,8 @@
 membership functions transcribed from the toolbox's index assignments. Tests only.
 
 ``evaluate(rulebook, {input: value}, defuzz)`` -> {output: value}. ``exact`` integrates the
-aggregated set with scipy's adaptive quadrature split at the terms' parameters, so compare
+aggregated set with scipy's adaptive quadrature split at the terms' parameters and where a
+fired term crosses its clip level (a kink quadrature can step over at low strengths), so compare
 exact mode against it with a tolerance around 1e-7 of the range.
 """
 
@@ -12,6 +13,7 @@ import math
 import warnings
 
 from scipy.integrate import quad as _quad
+from scipy.optimize import brentq
 
 from fuzzyc import expression as ex
 from fuzzyc.model import ExpressionOutput, FuzzyOutput
@@ -271,7 +273,14 @@ def evaluate(rb, row: dict, defuzz: str = "matlab", samples: int = 101) -> dict:
             if rb.operators.defuzzifier != "centroid":
                 raise NotImplementedError("the reference integrates centroids only")
             # adaptive quadrature, split at every term's parameters (where kinks may sit)
-            cuts = sorted({lo, hi} | {float(p) for t in out.terms for p in t.membership.params() if lo < p < hi})
+            cuts = {lo, hi} | {float(p) for t in out.terms for p in t.membership.params() if lo < p < hi}
+            if rb.operators.implication == "min":
+                for w, r in fired:
+                    for c in r.consequents:
+                        if c.variable == out.name and 0 < w < 1:
+                            shape = next(t for t in out.terms if t.name == c.term).membership
+                            cuts |= _crossings(shape, w, lo, hi)
+            cuts = sorted(cuts)
             total = moment = 0.0
             for a, b in zip(cuts[:-1], cuts[1:]):
                 total += quad(mu, a, b, epsabs=1e-13, epsrel=1e-12, limit=400)[0]
@@ -293,6 +302,19 @@ def evaluate(rb, row: dict, defuzz: str = "matlab", samples: int = 101) -> dict:
     if blank:
         results = {k: math.nan for k in results}
     return {o.name: results[o.name] for o in rb.outputs}
+
+
+def _crossings(shape, level, lo, hi, n=4001):
+    """Where ``mf(shape, y) == level`` on [lo, hi]: sign changes on a fine grid, refined."""
+    ys = [lo + (hi - lo) * k / (n - 1) for k in range(n)]
+    d = [mf(shape, y) - level for y in ys]
+    out = set()
+    for k in range(n - 1):
+        if d[k] == 0:
+            out.add(ys[k])
+        elif d[k] * d[k + 1] < 0:
+            out.add(brentq(lambda y: mf(shape, y) - level, ys[k], ys[k + 1], xtol=1e-15))
+    return out
 
 
 def _mu_with_spikes(rb, out, strengths, k, x, spikes):

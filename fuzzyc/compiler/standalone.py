@@ -22,7 +22,8 @@ from fuzzyc.compiler.workspace import Workspace
 
 FRONT = '''
 
-CHUNK = 4096
+CHUNK = 2048
+SMALL = 384  # up to this many rows, the small-batch function (fewer numpy calls)
 _WORKSPACE = Workspace()  # scratch buffers, reused across calls (not thread-safe: one per thread if needed)
 
 
@@ -51,6 +52,7 @@ def evaluate(X):
     B = X.shape[0]
     result = np.empty((B, len(OUTPUTS))) if len(OUTPUTS) > 1 else np.empty(B)
     OUT = result.T if len(OUTPUTS) > 1 else result.reshape(1, B)
+    chunk = _evaluate_small if B <= SMALL else _evaluate_chunk
     with np.errstate(all="ignore"):
         for start in range(0, B, CHUNK):
             stop = min(start + CHUNK, B)
@@ -58,7 +60,7 @@ def evaluate(X):
             for k, ((lo, hi), policy) in enumerate(zip(RANGES, POLICIES)):
                 x = XT[k, start:stop]
                 Xc[k] = x if policy == "matlab" else np.clip(np.where(np.isnan(x), lo, x), lo, hi)
-            _evaluate_chunk(Xc, OUT[:, start:stop], _WORKSPACE)
+            chunk(Xc, OUT[:, start:stop], _WORKSPACE)
     OUT[:, blank] = np.nan
     return result
 
@@ -145,4 +147,5 @@ def module_source(rulebook, defuzz: str = "matlab") -> str:
     text = text.replace("sigmoid(x, a1", "mf_sigmoid(x, a1").replace("sigmoid(x, a2", "mf_sigmoid(x, a2")
     text = text.replace("return s_shape(x, a, b) * z_shape(x, c, d)", "return mf_s(x, a, b) * mf_z(x, c, d)")
     body = gen.source.replace("def evaluate(X, OUT, ws):", "def _evaluate_chunk(X, OUT, ws):", 1)
+    body = body.replace("def evaluate_small(X, OUT, ws):", "def _evaluate_small(X, OUT, ws):", 1)
     return text + "\n\n" + body + FRONT
