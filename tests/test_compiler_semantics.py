@@ -423,3 +423,26 @@ if x is hi then y is top
     want = _reference(rb, X, "exact")
     assert np.all(np.isfinite(exact))
     np.testing.assert_allclose(exact, want, rtol=0, atol=1e-7)
+
+
+@pytest.mark.parametrize("name", ["paper.fz", "constant.fz"])
+def test_row_equals_array_call(name):
+    import rulebooks
+
+    k = fuzzyc.compile(fuzzyc.load(rulebooks.path(name)))
+    rng = np.random.default_rng(11)
+    X = np.column_stack([rng.uniform(-0.1, 0.4, 200), rng.uniform(-0.4, 0.4, 200), rng.uniform(-1, 16, 200)])
+    want = k(X)
+    got = np.array([k.row(*map(float, x))[0] for x in X])
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    with pytest.raises(TypeError, match="takes 3 values"):
+        k.row(0.1, 0.0)
+
+
+def test_row_keeps_the_policies():
+    k = fuzzyc.compile(_policy_rulebook("error"))
+    with pytest.raises(InputError, match="obstacle_distance"):
+        k.row(0.1, 0.0, 15.5)
+    with pytest.raises(InputError, match="NaN"):
+        k.row(0.1, float("nan"), 3.0)
+    assert np.isnan(fuzzyc.compile(_policy_rulebook("nan")).row(0.1, 0.0, -1.0)[0])
