@@ -43,12 +43,10 @@ def compile_to(rulebook, path: str, defuzz: str = "matlab", force: bool = False)
 
 
 def run(args) -> int:
-    import fuzzyc
+    from fuzzyc.commands import read_rulebook
 
-    try:
-        rulebook = fuzzyc.load(args.file)
-    except fuzzyc.RulebookError as err:
-        print(str(err), file=sys.stderr)
+    rulebook, _, _ = read_rulebook(args.file, None, "not compiled")
+    if rulebook is None:
         return 1
     try:
         compile_to(rulebook, args.output, args.defuzz, args.force)

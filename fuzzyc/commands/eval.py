@@ -129,14 +129,12 @@ def explain(rulebook, values: list[float], defuzz: str = "matlab") -> str:
 
 
 def run(args) -> int:
-    import fuzzyc
+    from fuzzyc.commands import read_rulebook
     from fuzzyc.commands.compile import write_atomically
     from fuzzyc.compiler import InputError
 
-    try:
-        rulebook = fuzzyc.load(args.file)
-    except fuzzyc.RulebookError as err:
-        print(str(err), file=sys.stderr)
+    rulebook, _, _ = read_rulebook(args.file, None, "not evaluated")
+    if rulebook is None:
         return 1
     inputs = [v.name for v in rulebook.inputs]
     try:
