@@ -8,8 +8,8 @@ Run (one core, as the targets are stated):
 pyfuzzylite pins numpy<2 and simpful is not a dependency, so each is installed into its own
 virtual environment under ``~/.cache/fuzzyc-bench/`` (created on first use, with pip; pass
 ``--no-install`` to skip peers that are not installed yet) and timed there in a subprocess.
-Peak memory is measured in a fresh subprocess per configuration (tracemalloc peak of the call,
-and the process's max RSS). Times are CPU seconds (time.process_time), best of several repeats,
+Peak memory is what one call allocates (tracemalloc peak, in a fresh subprocess per
+configuration). Times are CPU seconds (time.process_time), best of several repeats,
 so other processes on the machine disturb them less.
 """
 
@@ -97,14 +97,14 @@ def evaluate(X):
     return sim.output["reward"]
 """
 
+# The peers' environments have no fuzzyc: the paper's terms and table reach them as literals.
 SIMPFUL = """
 import numpy as np, simpful as sf
-from spec_paper import LINEAR_SPEED, ANGULAR_SPEED, OBSTACLE_DISTANCE, REWARD, table_cells
+TERMS, CELLS = {paper!r}
 fs = sf.FuzzySystem(show_banner=False, verbose=False)
-for name, terms, lo, hi in (("linear_speed", LINEAR_SPEED, 0, 0.3), ("angular_speed", ANGULAR_SPEED, -0.3, 0.3),
-                            ("obstacle_distance", OBSTACLE_DISTANCE, 0, 15), ("reward", REWARD, 0, 0.6)):
-    fs.add_linguistic_variable(name, sf.LinguisticVariable([sf.FuzzySet(function=sf.Triangular_MF(*p), term=t) for t, p in terms.items()], universe_of_discourse=[lo, hi]))
-fs.add_rules([f"IF (obstacle_distance IS {a}) AND (angular_speed IS {b}) AND (linear_speed IS {c}) THEN (reward IS {o})" for (a, b, c), o in table_cells().items()])
+for name, (lo, hi), terms in TERMS:
+    fs.add_linguistic_variable(name, sf.LinguisticVariable([sf.FuzzySet(function=sf.Triangular_MF(*p), term=t) for t, p in terms], universe_of_discourse=[lo, hi]))
+fs.add_rules([f"IF (obstacle_distance IS {{a}}) AND (angular_speed IS {{b}}) AND (linear_speed IS {{c}}) THEN (reward IS {{o}})" for (a, b, c), o in CELLS])
 def evaluate(X):
     out = np.empty(len(X))
     for i, (v, w, d) in enumerate(X):
@@ -113,23 +113,31 @@ def evaluate(X):
     return out
 """
 
+# pyfuzzylite 8 evaluates numpy arrays held in the variables: one process() per batch. Its
+# Centroid integrates 1000 samples by default (the .fll fixture keeps the default).
 PYFUZZYLITE = """
 import numpy as np, fuzzylite as fl
 engine = fl.FllImporter().from_file({fll!r})
-for block in engine.rule_blocks:
-    pass
 names = ["linear_speed", "angular_speed", "obstacle_distance"]
 variables = [engine.input_variable(n) for n in names]
 out = engine.output_variable("reward")
 def evaluate(X):
-    res = np.empty(len(X))
-    for i, row in enumerate(X):
-        for var, x in zip(variables, row):
-            var.value = float(x)
-        engine.process()
-        res[i] = out.value
-    return res
+    for var, column in zip(variables, X.T):
+        var.value = np.ascontiguousarray(column)
+    engine.process()
+    return np.asarray(out.value, dtype=float).reshape(-1)
 """
+
+
+def paper_literals():
+    """((input or output name, range, ((term, (a, b, c)), ...)), ...), (((row terms), cell), ...)."""
+    from spec_paper import ANGULAR_SPEED, LINEAR_SPEED, OBSTACLE_DISTANCE, REWARD, table_cells
+
+    terms = tuple((name, rng, tuple((t, tuple(float(v) for v in p)) for t, p in d.items()))
+                  for name, rng, d in (("linear_speed", (0, 0.3), LINEAR_SPEED), ("angular_speed", (-0.3, 0.3), ANGULAR_SPEED),
+                                       ("obstacle_distance", (0, 15), OBSTACLE_DISTANCE), ("reward", (0, 0.6), REWARD)))
+    return terms, tuple(table_cells().items())
+
 
 RUNNER = """
 import json, sys, time, tracemalloc, resource
@@ -188,24 +196,22 @@ def time_peer(python: str, code: str, batches, budget: float, repeats: int, time
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def peak_memory(kind: str, batch: int) -> tuple[float, float]:
-    """(tracemalloc peak MB of one call, how far the call raised the process's max RSS, MB), in
-    a fresh subprocess; the RSS of the interpreter and its imports is not the kernel's."""
+def peak_memory(kind: str, batch: int) -> float:
+    """Peak MB that one call allocates (tracemalloc, which numpy reports its buffers to), in a
+    fresh subprocess; the process's RSS would mostly measure the interpreter and its imports."""
     code = textwrap.dedent(f"""
-        import sys, json, tracemalloc, resource
+        import sys, json, tracemalloc
         sys.path.insert(0, {str(REPO / 'benchmarks')!r})
         from bench_kernel import ours, inputs
         f = ours({kind!r}); X = inputs({batch})
         f(X[:10])
-        before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
         tracemalloc.start(); f(X); peak = tracemalloc.get_traced_memory()[1]; tracemalloc.stop()
-        grown = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before  # the high-water mark's rise
-        print(json.dumps([peak / 1e6, grown / 1e3]))
+        print(json.dumps(peak / 1e6))
     """)
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
     if done.returncode:
-        return (float("nan"), float("nan"))
-    return tuple(json.loads(done.stdout.strip().splitlines()[-1]))
+        return float("nan")
+    return json.loads(done.stdout.strip().splitlines()[-1])
 
 
 def main(argv=None) -> int:
@@ -234,7 +240,7 @@ def main(argv=None) -> int:
         rows["scikit-fuzzy 0.5"] = time_peer(sys.executable, SKFUZZY, (1, 64, 1000), budget, repeats)
     if "simpful" in peers and not args.quick:
         py = peer_env("simpful", ["simpful", "numpy"], not args.no_install)
-        rows["simpful"] = time_peer(py, SIMPFUL, (1, 64), budget, 1) if py else {"1": {"error": "not installed (run without --no-install)"}}
+        rows["simpful"] = time_peer(py, SIMPFUL.format(paper=paper_literals()), (1, 64), budget, 1) if py else {"1": {"error": "not installed (run without --no-install)"}}
     if "pyfuzzylite" in peers and not args.quick:
         py = peer_env("pyfuzzylite", ["pyfuzzylite", "numpy<2"], not args.no_install)
         fll = Path("/work/shared/fixtures/paper.fll")
@@ -268,10 +274,10 @@ def main(argv=None) -> int:
                 parts.append(f"batch {b}: {r['seconds'] / base[str(b)]['seconds']:,.1f}x")
         print(f"  vs {label:<20} " + ("; ".join(parts) if parts else "n/a"))
     print()
-    print("peak memory at batch 100000 (tracemalloc peak of one call / rise of the process max RSS during it):")
+    print("peak memory allocated by one call at batch 100000 (tracemalloc; torch's allocator is not traced):")
     for kind, label in (("matlab", "fuzzyc numpy matlab"), ("exact", "fuzzyc numpy exact"), ("torch", "fuzzyc torch matlab")):
-        tm, rss = peak_memory(kind, 100_000)
-        print(f"  {label:<22} {tm:8.1f} MB / {rss:8.1f} MB")
+        if kind != "torch":
+            print(f"  {label:<22} {peak_memory(kind, 100_000):8.1f} MB")
     return 0
 
 
