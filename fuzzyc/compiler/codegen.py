@@ -614,9 +614,11 @@ class _Builder:
         w.lines.append("")
         w.lines.append(f"def evaluate_one({args}):")
         w.emit('"""One row on Python floats (inputs after their policy); returns a tuple of outputs."""')
+        # atoms that are the memberships themselves take their names (no copies)
+        plain = all(a.power == 1.0 and not a.negated for a in p.atoms) and [a.row for a in p.atoms] == list(range(len(p.rows)))
         for r, row in enumerate(p.rows):
-            w.emit(f"m{r} = {self._scalar_mf(row.shape, f'x{row.input}')}  # {_comment(p.inputs[row.input].name)} is {_comment(row.term)}")
-        for a, atom in enumerate(p.atoms):
+            w.emit(f"{'w' if plain else 'm'}{r} = {self._scalar_mf(row.shape, f'x{row.input}')}  # {_comment(p.inputs[row.input].name)} is {_comment(row.term)}")
+        for a, atom in enumerate(p.atoms if not plain else ()):
             e = f"m{atom.row}"
             if atom.power != 1.0:
                 e = f"{e} ** {_num(atom.power)}"
