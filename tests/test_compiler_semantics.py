@@ -152,7 +152,9 @@ def _near_tie(rb, row):
         cum = np.cumsum(ms)
         return bool(np.any(np.abs(cum - cum[-1] / 2) <= 1e-9 * max(cum[-1], 1e-300)))
     top = ms.max()
-    return np.any((ms >= top - 1e-9) & (ms != top))
+    # a plateau counts too: probor of strengths near 1 rounds several samples to exactly 1.0
+    # in one evaluation order and to 1 - 1e-16 in another
+    return np.count_nonzero(ms >= top - 1e-9) > 1
 
 
 @SETTINGS

@@ -7,7 +7,10 @@ cross (prod with max). Between consecutive breakpoints 2-point Gauss-Legendre is
 area and the first moment, and the endpoint values follow by linear extrapolation, so centroid,
 bisector, mom, som and lom are all exact up to rounding.
 
-Other shapes or probabilistic-OR aggregation: adaptive Simpson on a mesh shared by the rows of
+Piecewise-linear terms with probabilistic-OR aggregation, centroid: the same breakpoints, between
+which the set is a polynomial of degree n_units, integrated exactly by Gauss-Legendre.
+
+Other shapes, or probabilistic OR with another defuzzifier: adaptive Simpson on a mesh shared by the rows of
 a chunk, refined until every interval's error estimate is within ``SMOOTH_TOLERANCE`` times its
 share of the range (so each integral's error is at most about ``SMOOTH_TOLERANCE * (hi - lo)``);
 mom, som and lom are then read off the final mesh (error: its finest spacing).
@@ -48,7 +51,8 @@ def tables(plan: Plan) -> dict:
     result = {}
     for out in plan.fuzzy_outputs if plan.system == "mamdani" else ():
         shapes = _unit_shapes(plan, out)
-        pl = all(s.type in mfn.PIECEWISE_LINEAR for s in shapes) and plan.aggregation in ("max", "sum")
+        pl = all(s.type in mfn.PIECEWISE_LINEAR for s in shapes) and (
+            plan.aggregation in ("max", "sum") or (plan.aggregation == "probor" and plan.defuzzifier == "centroid"))
         segments = fixed = None
         if pl and shapes:
             segs, pts = [], {out.lo, out.hi}
@@ -152,9 +156,29 @@ def _pieces(S, t: ExactTables):
     return a, b, h, f0, f1
 
 
+def _probor_centroid(S, t: ExactTables, out):
+    """Between the row's breakpoints each clipped (or scaled) unit is linear, so their
+    probabilistic OR is a polynomial of degree n_units: Gauss-Legendre with enough points
+    integrates its area and moment exactly."""
+    P = _row_breakpoints(S, t)
+    a, h = P[:, :-1], P[:, 1:] - P[:, :-1]
+    nodes, weights = np.polynomial.legendre.leggauss((len(t.shapes) + 3) // 2)  # degree 2n-1 >= units + 1
+    Y = a[:, :, None] + h[:, :, None] * ((nodes + 1) / 2)
+    B, K, n = Y.shape
+    mu = _aggregate(S, t.shapes, t.implication, t.aggregation, Y.reshape(B, K * n)).reshape(B, K, n)
+    c = (t.lo + t.hi) / 2
+    total = (h * (mu @ (weights / 2))).sum(axis=1)
+    moment = (h * ((mu * (Y - c)) @ (weights / 2))).sum(axis=1)
+    fired = total > 0
+    out[...] = np.where(fired, c + moment / np.where(fired, total, 1.0), t.no_fire)
+    return out
+
+
 def evaluate(S, t: ExactTables, out):
     if t.segments is None:
         return _smooth(S, t, out)
+    if t.aggregation == "probor":
+        return _probor_centroid(S, t, out)
     a, b, h, f0, f1 = _pieces(S, t)
     area = h * (f0 + f1) / 2
     total = area.sum(axis=1)

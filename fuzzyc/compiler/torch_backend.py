@@ -348,7 +348,12 @@ class TorchKernel:
             return V.amax(dim=1)
         if p.aggregation == "sum":
             return V.sum(dim=1)
-        return 1.0 - torch.prod(1.0 - V, dim=1)
+        # a + b - a*b folded over the units, as numpy does: 1 - prod(1 - v) loses all of a
+        # strength below 1e-16 (and most of one at 1e-12) to rounding in 1 - v
+        acc = V[:, 0]
+        for u in range(1, V.shape[1]):
+            acc = acc + V[:, u] - acc * V[:, u]
+        return acc
 
     def _grid(self, S, shapes, params, grid, out):
         M = self._unit_mu(shapes, params, grid)[None]  # [1, U, S]
