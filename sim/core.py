@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim.grid import OccupancyGrid
+from sim.grid import OccupancyGrid, components
 from sim.lidar import Lidar, LidarConfig
 from sim.robot import RobotConfig, body_hits, command, command_one, move, move_one
 
@@ -139,12 +139,17 @@ class NavCore:
         return np.concatenate([xy, (2 * u[:, 2:] - 1) * np.pi], axis=1), cell
 
     def _init_components(self, free):
-        """Goals must be reachable: per free cell its 4-connected component of free space
-        (:attr:`OccupancyGrid.free_components`), each component's cells, and those of its
-        cells that are start_clearance from every blocked cell throughout (a component without
-        one takes no Goal start)."""
+        """Goals must be reachable: per free cell its 4-connected component of the space the
+        robot can pass (free cells at least floor(collision_range / resolution) cells from
+        every blocked one, so a gap narrower than about twice the collision range parts two
+        rooms; cells nearer a wall form components of their own, with no roomy cell, so no
+        Goal start), each component's cells, and those of its cells that are start_clearance
+        from every blocked cell throughout (a component without one takes no Goal start)."""
         grid = self.grid
-        label = grid.free_components[free[:, 0], free[:, 1]]
+        box = grid.clearance_up[::-1][1:-1, 1:-1]  # box clearance in cells, laid out like free
+        narrow = int(np.floor(self.robot.collision_range / grid.resolution + 1e-9))
+        passable = ~grid.occupied & (box >= narrow)
+        label = np.where(passable, components(passable), -2 - grid.free_components)[free[:, 0], free[:, 1]]
         roots, comp = np.unique(label, return_inverse=True)
         self._comp_of_free = comp  # component number of each free cell
         order = np.argsort(comp, kind="stable")

@@ -170,6 +170,25 @@ def test_goals_lie_in_the_start_component(grid, min_rooms):
     assert len(rooms) >= min_rooms  # starts still cover every room that has room to drive
 
 
+def test_goals_never_behind_a_gap_the_robot_cannot_pass():
+    # two rooms at 0.1 m cells joined by a 0.3 m door: a point robot fits, a robot that
+    # collides at 0.25 m from a wall does not, so a goal must stay in the start's room
+    occ = np.zeros((40, 81), dtype=bool)
+    occ[0], occ[-1], occ[:, 0], occ[:, -1] = True, True, True, True
+    occ[:, 40] = True
+    occ[18:21, 40] = False  # the door: 3 cells
+    grid = sim.OccupancyGrid(occ, 0.1, (0.0, 0.0), "two rooms, narrow door")
+    assert grid.free_components[5, 5] == grid.free_components[5, 75]  # one free region for a point
+    env = make("fuzzynav/Goal-v0", map=grid).unwrapped
+    sides = set()
+    for seed in range(30):
+        obs, info = env.reset(seed=seed)
+        start_x, goal_x = info["pose"][0], env.core.goal[0][0]
+        assert (start_x < 4.0) == (goal_x < 4.0)
+        sides.add(start_x < 4.0)
+    assert sides == {True, False}
+
+
 def test_goal_signals_and_progress():
     env = make("fuzzynav/Goal-v0", map="office").unwrapped
     obs, info = env.reset(seed=5)
