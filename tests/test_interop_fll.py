@@ -186,3 +186,14 @@ def test_nan_default_is_no_default():
     assert rulebook.outputs[0].default is None
     assert "default: nan" in convert(rulebook, "fll")[0]
     assert not math.isnan(rulebook.outputs[0].no_fire_value)
+
+
+def test_hash_in_description_is_lossy():
+    # fuzzylite cuts every line at '#', so the text from it on cannot reach a .fll file
+    rulebook = read(SMALL)[0].model_copy(update={"description": "reward v2 # tuned by hand"})
+    with pytest.raises(LossyConversion) as info:
+        convert(rulebook, "fll")
+    assert "'#' in a description" in str(info.value)
+    text, warnings = convert(rulebook, "fll", lossy=True)
+    assert "description: reward v2\n" in text
+    assert fuzzyc.loads(text, "fll").description == "reward v2"

@@ -73,6 +73,7 @@ CAPABILITIES = Capabilities(
     policies=frozenset({"clip", "matlab"}),
     policy="matlab",
     description=True,
+    comment="#",
     hedges=True,
 )
 

@@ -32,6 +32,8 @@ class Capabilities:
     policies: frozenset[str]
     policy: str
     description: bool = False
+    comment: str | None = None
+    """A character that starts a comment anywhere on a line, so no text may hold it."""
     units: bool = False
     signals: bool = False
     defaults: bool = True
@@ -55,6 +57,10 @@ def lower(rulebook: Rulebook, caps: Capabilities) -> tuple[Rulebook, list[Diagno
     if description and not caps.description:
         drop("the rulebook's description", rulebook.span)
         description = ""
+    if caps.comment and caps.comment in description:
+        drop(f"'{caps.comment}' in a description (it starts a comment there): the text from it on",
+             rulebook.span, f"reword the description without '{caps.comment}'")
+        description = description.split(caps.comment, 1)[0].rstrip()
 
     operators = rulebook.operators
     for name, allowed in caps.operators.items():
