@@ -75,10 +75,47 @@ def test_rich_rulebook_names_each_drop():
     assert any("points term 'edge'" in m for m in messages["fis"])
     assert any("signal binding of 'y'" in m for m in messages["fll"])
     assert not any("hedge" in m for m in messages["fll"])
-    for fmt in ("fis", "fll"):
-        assert any("'not' over a compound condition" in m for m in messages[fmt])
+    for fmt in ("fis", "fll"):  # min/max are dual: not (a and b) became (not a) or (not b)
+        assert not any("'not' over a compound condition" in m for m in messages[fmt])
     assert not any("'not'" in m or "points" in m for m in messages["fcl"])
     assert any("hedge very" in m for m in messages["fcl"])
+
+
+NOT_COMPOUND = """
+rulebook demorgan
+and {and_}
+or {or_}
+input x [0, 1]
+    lo: triangle(0, 0, 1)
+    hi: triangle(0, 1, 1)
+input y [0, 1]
+    lo: triangle(0, 0, 1)
+    hi: triangle(0, 1, 1)
+output z [0, 1]
+    a: triangle(0, 0, 1)
+    b: triangle(0, 1, 1)
+if not (x is lo and y is hi) then z is b
+if not (x is hi or not y is lo) then z is a
+"""
+
+
+@pytest.mark.parametrize("and_, or_", [("min", "max"), ("prod", "probor")])
+def test_not_over_a_compound_becomes_de_morgan_where_and_or_are_dual(and_, or_):
+    rulebook = fuzzyc.loads(NOT_COMPOUND.format(and_=and_, or_=or_))
+    grid = np.meshgrid(np.linspace(0, 1, 9), np.linspace(0, 1, 9), indexing="ij")
+    X = np.column_stack([g.ravel() for g in grid])
+    want = fuzzyc.compile(rulebook)(X)
+    for fmt in ("fis", "fll"):
+        target, dropped = lowered(rulebook, fmt)
+        assert not [d for d in dropped if "'not'" in d.message], fmt
+        back = fuzzyc.loads(convert(rulebook, fmt, lossy=True)[0], fmt)
+        np.testing.assert_allclose(fuzzyc.compile(back)(X), want, rtol=0, atol=1e-12, err_msg=fmt)
+
+
+def test_not_over_a_compound_is_dropped_where_and_or_are_not_dual():
+    rulebook = fuzzyc.loads(NOT_COMPOUND.format(and_="prod", or_="max"))
+    for fmt in ("fis", "fll"):
+        assert any("'not' over a compound condition" in d.message for d in lowered(rulebook, fmt)[1])
 
 
 def test_fixtures_evaluate_like_paper_fz():

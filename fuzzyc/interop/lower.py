@@ -137,7 +137,8 @@ def _rule(rule: ru.Rule, rulebook: Rulebook, caps: Capabilities, drop, gone) -> 
     if _uses_gone(rule, gone):
         return None
     antecedent = _strip_hedges(rule.antecedent, caps, drop)
-    pushed = _push_not(antecedent)
+    ops = rulebook.operators
+    pushed = _push_not(antecedent, (ops.and_, ops.or_) in (("min", "max"), ("prod", "probor")))
     if pushed is None and not caps.compound_not:
         drop(f"'not' over a compound condition (if {antecedent_text(rule.antecedent)}): rule dropped", rule.span)
         return None
@@ -171,18 +172,22 @@ def _strip_hedges(node, caps: Capabilities, drop):
     return node.model_copy(update={"items": tuple(_strip_hedges(i, caps, drop) for i in node.items)})
 
 
-def _push_not(node):
-    """``not x is a`` -> ``x is not a`` everywhere; None where 'not' covers a compound."""
+def _push_not(node, dual: bool, negate: bool = False):
+    """Negations pushed onto atoms (``x is not a``); through and/or by De Morgan where the
+    rulebook's and/or are dual, so the value is unchanged (1 - min(a, b) = max(1 - a, 1 - b);
+    1 - ab = probor(1 - a, 1 - b)); None where 'not' covers a compound and they are not."""
     if isinstance(node, ru.Is):
-        return node
+        return node.model_copy(update={"negated": not node.negated}) if negate else node
     if isinstance(node, ru.Not):
-        inner = _push_not(node.item)
-        if isinstance(inner, ru.Is):
-            return inner.model_copy(update={"negated": not inner.negated})
+        return _push_not(node.item, dual, not negate)
+    if negate and not dual:
         return None
-    items = [_push_not(i) for i in node.items]
+    items = [_push_not(i, dual, negate) for i in node.items]
     if any(i is None for i in items):
         return None
+    if negate:
+        flipped = ru.Or if isinstance(node, ru.And) else ru.And
+        return flipped(items=tuple(items), span=node.span)
     return node.model_copy(update={"items": tuple(items)})
 
 
