@@ -91,6 +91,8 @@ class RewardFunction:
 
     def __call__(self, signals: Mapping[str, np.ndarray]) -> np.ndarray:
         """Reward [B] float64 from a dict of signal arrays [B]."""
+        if self._row_call is not None and len(signals[self.signals[0]]) == 1:  # one robot: no numpy call
+            return np.array([self.one({name: float(signals[name][0]) for name in self.signals})])
         if self.signals:
             x = np.stack([np.asarray(signals[s], dtype=np.float64) for s in self.signals], axis=1)
         else:  # a constant rulebook still needs the batch size

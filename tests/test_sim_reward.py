@@ -95,3 +95,20 @@ def test_default_rulebook_is_the_papers():
     env.reset(seed=0)
     _, reward, *_ = env.step(env.action_space.sample())
     assert 0.0 <= reward <= 0.6
+
+
+@needs_compiler
+@pytest.mark.parametrize("name", ["paper.fz", "constant.fz"])
+def test_one_robot_batch_takes_the_row_path_with_the_same_reward(name):
+    import fuzzyc
+    import rulebooks
+
+    kernel = fuzzyc.compile(fuzzyc.load(rulebooks.path(name)))
+    reward = RewardFunction(kernel, SIGNALS)
+    for seed in range(20):
+        s = {k: v * 16 - 0.5 for k, v in signals(1, seed).items()}  # inside and outside the ranges
+        x = np.array([[s[i.signal][0] for i in kernel.inputs]])
+        got = reward(s)
+        assert got.shape == (1,) and got.dtype == np.float64
+        np.testing.assert_allclose(got, np.reshape(kernel(x), -1), rtol=0, atol=1e-12)
+        assert reward.one({k: float(v[0]) for k, v in s.items()}) == got[0]

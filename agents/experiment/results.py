@@ -89,7 +89,8 @@ def reward_cost(spec: Spec, seed: int = 0, batch: int = 4096, repeats: int = 200
         lo = np.array([i.range[0] for i in kernel.inputs])
         hi = np.array([i.range[1] for i in kernel.inputs])
         rows = lo + (hi - lo) * rng.random((batch, len(kernel.inputs)))
-        one = _best_of(lambda: kernel(rows[:1]), repeats)
+        first = [float(v) for v in rows[0]]
+        one = _best_of(lambda: kernel.row(*first), repeats)  # the path one robot's step takes
         many = _best_of(lambda: kernel(rows), max(repeats // 20, 3))
 
         envs = make_envs(TASK_ENV_IDS[spec.training.task], 1, {"map": spec.training.map, "rulebook": str(entry.path)})
