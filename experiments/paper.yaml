@@ -22,7 +22,7 @@ training:
   task: avoid
   preset: default
   steps: 40000             # env steps (40+ episodes); the paper trains up to 6000 episodes;
-                           # sized so the whole run takes 1-2 hours on 2 cores
+                           # the whole run took 42 minutes on 2 cores (README, Results)
   checkpoint_every: 25     # episodes between checkpoints: what an interrupted run loses at most
   config:                  # any agents.config.Config field (as `fuzzynav train --set`)
     num_envs: 1            # one robot: MATLAB's setting, and resume is exact
