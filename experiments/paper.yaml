@@ -3,7 +3,7 @@
 # evaluated on every test map. Paths are relative to this file.
 #
 #   fuzzynav experiment experiments/paper.yaml --out runs/paper                  # the full run
-#   fuzzynav experiment experiments/paper.yaml --profile quick --out runs/quick  # ~10 minutes
+#   fuzzynav experiment experiments/paper.yaml --profile quick --out runs/quick  # ~3 minutes
 name: paper
 description: fuzzy (Table 1) vs constant-values reward, DDPG on fuzzynav/Avoid-v0
 
@@ -41,7 +41,7 @@ evaluation:
 trajectories_map: office
 
 profiles:
-  quick:                   # the README's main command: about ten minutes on 2 cores
+  quick:                   # the README main command: under 4 minutes on 2 cores, install included
     seeds: [0, 1]
     training:
       steps: 5000
