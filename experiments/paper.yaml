@@ -48,3 +48,6 @@ profiles:
       config: {random_steps: 1000, learning_starts: 1000}
     evaluation:
       tasks: 200
+  matlab:                  # the same comparison with the MathWorks agent (SPEC's networks and options)
+    training:
+      preset: matlab
