@@ -654,8 +654,12 @@ class _Builder:
                 for root, wt in members for chain in self.flat[root]]
 
     def _trie_size(self) -> int:
-        return sum(len({c[:k] for _, _, c in self._chains(out)} ) for out in self.plan.fuzzy_outputs
-                   for k in range(1, 1 + max((len(c) for _, _, c in self._chains(out)), default=0)))
+        """Nodes of the one-row function's rule tries: the distinct chain prefixes."""
+        size = 0
+        for out in self.plan.fuzzy_outputs:
+            chains = [c for _, _, c in self._chains(out)]
+            size += len({c[:k] for c in chains for k in range(1, len(c) + 1)})
+        return size
 
     def _scalar_sparse_strengths(self, out: FuzzyOutputPlan) -> list[str]:
         """Unit strengths walking a trie of the rules' AND chains: a branch is entered only when
