@@ -74,7 +74,6 @@ class Kernel:
         self._policies = tuple(policies)
         self._clip_lo = np.where(np.array(policies) == "matlab", -np.inf, self._lo[:, 0]).reshape(n, 1)
         self._clip_hi = np.where(np.array(policies) == "matlab", np.inf, self._hi[:, 0]).reshape(n, 1)
-        self._any_clip = any(p != "matlab" for p in policies)
         self._error_inputs = tuple(k for k, p in enumerate(policies) if p == "error")
         self._nan_inputs = tuple(k for k, p in enumerate(policies) if p == "nan")
         self._strict_inputs = tuple(k for k, p in enumerate(policies) if p != "nan")
