@@ -56,6 +56,11 @@ def best_time(fn, budget: float = 0.5, repeats: int = 5) -> float:
 
 # --- our kernels ---
 
+KERNELS = (("matlab", "fuzzyc numpy matlab"), ("matlab-numpy", "  same, jit=False"),
+           ("exact", "fuzzyc numpy exact"), ("torch", "fuzzyc torch matlab"))
+"""The default kernel runs the fused loop (numba) where it covers the rulebook; ``jit=False`` is
+the generated numpy code alone, what ``fuzzyc compile -o`` writes."""
+
 
 def ours(kind: str):
     import fuzzyc
@@ -68,7 +73,10 @@ def ours(kind: str):
         torch.set_num_threads(1)
         k = fuzzyc.compile(rb, backend="torch")
         return lambda X: k(torch.from_numpy(X))
-    k = fuzzyc.compile(rb, defuzz=kind)
+    if kind == "matlab-numpy":
+        k = fuzzyc.compile(rb, jit=False)
+    else:
+        k = fuzzyc.compile(rb, defuzz=kind)
     return lambda X: k(X)
 
 
@@ -222,9 +230,14 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     budget, repeats = (0.2, 3) if args.quick else (0.5, 5)
     print("command: taskset -c 0 .venv/bin/python benchmarks/bench_kernel.py" + (" --quick" if args.quick else ""))
-    print(f"machine: {os.cpu_count()} cores visible, affinity {sorted(os.sched_getaffinity(0))}; numpy {np.__version__}; times are CPU time, best of {repeats}")
+    try:
+        import numba
+        jit = f"numba {numba.__version__}"
+    except ImportError:
+        jit = "no numba (the default kernel is the numpy code)"
+    print(f"machine: {os.cpu_count()} cores visible, affinity {sorted(os.sched_getaffinity(0))}; numpy {np.__version__}; {jit}; times are CPU time, best of {repeats}")
     rows: dict[str, dict] = {}
-    for kind, label in (("matlab", "fuzzyc numpy matlab"), ("exact", "fuzzyc numpy exact"), ("torch", "fuzzyc torch matlab")):
+    for kind, label in KERNELS:
         try:
             f = ours(kind)
         except Exception as exc:  # torch missing, say
@@ -274,8 +287,9 @@ def main(argv=None) -> int:
                 parts.append(f"batch {b}: {r['seconds'] / base[str(b)]['seconds']:,.1f}x")
         print(f"  vs {label:<20} " + ("; ".join(parts) if parts else "n/a"))
     print()
-    print("peak memory allocated by one call at batch 100000 (tracemalloc; torch's allocator is not traced):")
-    for kind, label in (("matlab", "fuzzyc numpy matlab"), ("exact", "fuzzyc numpy exact"), ("torch", "fuzzyc torch matlab")):
+    print("peak memory allocated by one call at batch 100000 (tracemalloc; torch's allocator is not traced,")
+    print("nor the fused loop's few kilobytes of scratch, which numba allocates itself):")
+    for kind, label in KERNELS:
         if kind != "torch":
             print(f"  {label:<22} {peak_memory(kind, 100_000):8.1f} MB")
     return 0

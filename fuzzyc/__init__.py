@@ -46,8 +46,8 @@ def check(rulebook: Rulebook):
     return _check(rulebook)
 
 
-def compile(rulebook: Rulebook, backend: str = "numpy", defuzz: str = "matlab", dtype=None):
+def compile(rulebook: Rulebook, backend: str = "numpy", defuzz: str = "matlab", dtype=None, jit: bool | None = None):
     """Compile a checked rulebook into a vectorised kernel (see ``fuzzyc.compiler``)."""
     from fuzzyc.compiler import compile as _compile
 
-    return _compile(rulebook, backend=backend, defuzz=defuzz, dtype=dtype)
+    return _compile(rulebook, backend=backend, defuzz=defuzz, dtype=dtype, jit=jit)

@@ -48,7 +48,7 @@ def test_spans_do_not_affect_equality():
 
 
 def test_import_fuzzyc_stays_light():
-    code = "import sys, fuzzyc; fuzzyc.load(sys.argv[1]); print(sorted(m for m in ('torch', 'matplotlib', 'sim', 'agents') if m in sys.modules))"
+    code = "import sys, fuzzyc; fuzzyc.load(sys.argv[1]); print(sorted(m for m in ('torch', 'matplotlib', 'numba', 'sim', 'agents') if m in sys.modules))"
     done = subprocess.run([sys.executable, "-c", code, str(RULEBOOKS / "paper.fz")], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]"
 

@@ -200,7 +200,7 @@ def test_small_batch_function_equals_large_batch_function(rb, seed, mode):
     # the large-batch function (antecedent DAG, grid by runs) against it on the same rows
     if mode == "exact" and rb.operators.aggregation == "probor":
         rb = rb.model_copy(update={"operators": rb.operators.model_copy(update={"aggregation": "max"})})
-    k = fuzzyc.compile(rb, defuzz=mode)
+    k = fuzzyc.compile(rb, defuzz=mode, jit=False)  # the generated functions, not the fused loop
     P = _points(rb, 20, seed)
     X = np.repeat(P, -(-(kernel.SMALL + 40) // len(P)), axis=0)[: kernel.SMALL + 40]
     large = k(X)
@@ -208,8 +208,9 @@ def test_small_batch_function_equals_large_batch_function(rb, seed, mode):
     np.testing.assert_allclose(large, small, rtol=1e-12, atol=1e-12)
 
 
-def test_chunked_batch_equals_small_batches():
-    k = fuzzyc.compile(paper_rulebook())
+@pytest.mark.parametrize("jit", [False, None])
+def test_chunked_batch_equals_small_batches(jit):
+    k = fuzzyc.compile(paper_rulebook(), jit=jit)
     rng = np.random.default_rng(3)
     X = np.column_stack([rng.uniform(-0.1, 0.4, 10_000), rng.uniform(-0.4, 0.4, 10_000), rng.uniform(-1, 16, 10_000)])
     whole = k(X)

@@ -38,7 +38,11 @@ def test_module_equals_kernel(tmp_path, mode):
     module = _load(path)
     rng = np.random.default_rng(5)
     X = np.column_stack([rng.uniform(-0.1, 0.4, 3000), rng.uniform(-0.4, 0.4, 3000), rng.uniform(-2, 17, 3000)])
-    np.testing.assert_array_equal(module.evaluate(X), fuzzyc.compile(paper_rulebook(), defuzz=mode)(X))
+    got = module.evaluate(X)
+    # the module is the kernel's generated numpy code: equal to the last bit
+    np.testing.assert_array_equal(got, fuzzyc.compile(paper_rulebook(), defuzz=mode, jit=False)(X))
+    # the default kernel may run the fused loop instead, which sums the centroid in another order
+    np.testing.assert_allclose(got, fuzzyc.compile(paper_rulebook(), defuzz=mode)(X), rtol=0, atol=1e-13)
     one = fuzzyc.compile(paper_rulebook(), defuzz=mode)(linear_speed=0.1, angular_speed=0.0, obstacle_distance=3.0)
     assert abs(module.evaluate_named(linear_speed=0.1, angular_speed=0.0, obstacle_distance=3.0) - one) < 1e-12  # float path
     tree = ast.parse(path.read_text())

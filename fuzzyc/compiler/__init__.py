@@ -25,8 +25,13 @@ DEFUZZ_MODES = ("matlab", "exact")
 _counter = itertools.count()
 
 
-def compile(rulebook, backend: str = "numpy", defuzz: str = "matlab", dtype=None):
-    """Compile ``rulebook`` into a Kernel (see the module docstring)."""
+def compile(rulebook, backend: str = "numpy", defuzz: str = "matlab", dtype=None, jit: bool | None = None):
+    """Compile ``rulebook`` into a Kernel (see the module docstring).
+
+    ``jit``: the numpy backend runs batches through one compiled loop (numba, ``fused``) where it
+    covers the rulebook (None, the default: when numba is installed; True: required, else an
+    error; False: the generated numpy code only). Outputs agree to rounding either way.
+    """
     if defuzz not in DEFUZZ_MODES:
         raise ValueError(f"defuzz must be one of {DEFUZZ_MODES}, got {defuzz!r}")
     plan = build_plan(rulebook)
@@ -47,4 +52,18 @@ def compile(rulebook, backend: str = "numpy", defuzz: str = "matlab", dtype=None
     filename = f"<fuzzyc-kernel-{digest}-{next(_counter)}>"
     linecache.cache[filename] = (len(generated.source), None, generated.source.splitlines(True), filename)
     exec(builtins.compile(generated.source, filename, "exec"), ns)
-    return Kernel(plan, generated, ns, defuzz=defuzz)
+    return Kernel(plan, generated, ns, defuzz=defuzz, fused=_fused(plan, defuzz, jit))
+
+
+def _fused(plan, defuzz: str, jit: bool | None):
+    if jit is False:
+        return None
+    from fuzzyc.compiler import fused
+
+    tables = fused.tables(plan, defuzz)
+    loop = fused.loop() if tables is not None else None
+    if jit and loop is None:
+        why = "numba is not installed (pip install numba)" if tables is not None else \
+            "the fused loop covers Mamdani rulebooks in matlab mode with closed-form shapes only"
+        raise ValueError(f"jit=True: {why}")
+    return None if loop is None else (loop, tables)

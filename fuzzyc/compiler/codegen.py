@@ -99,7 +99,7 @@ def _rows_ref(buf: str, idx, w: _Writer) -> str:
     return f"{buf}[{w.const(np.array(idx, dtype=np.intp), 'I')}]"
 
 
-def _stacked_triangles(plan: Plan):
+def stacked_triangles(plan: Plan):
     """Rows evaluated together as ``max(min((x-a)/(b-a), (c-x)/(c-b)), 0)``.
 
     A shoulder (``a == b`` or ``b == c``) joins when the input never goes past it (its policy
@@ -283,7 +283,7 @@ class _Builder:
 
     def _memberships(self, mu: str):
         p, w = self.plan, self.w
-        tri_rows, tri = _stacked_triangles(p)
+        tri_rows, tri = stacked_triangles(p)
         if tri_rows:
             # Both sides in one pass: (c-x)/(c-b) is (x-c)/(b-c) to the last bit (negating
             # both operands of a subtraction or division is exact).

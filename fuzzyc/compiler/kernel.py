@@ -1,5 +1,6 @@
 """The Kernel: binds input arrays, applies each input's out-of-range policy, checks for NaN,
-chunks large batches and calls the generated code.
+chunks large batches and calls the generated code, or the fused loop (``fused``, numba) where
+it covers the rulebook: that loop applies the clip and matlab policies and finds NaNs itself.
 
 Policies: ``clip`` (default) clips to the range; ``error`` raises ``InputError`` naming the input
 and the first offending row; ``nan`` evaluates the row clipped and returns NaN for every output
@@ -51,7 +52,7 @@ class Kernel:
     """``kernel(X)`` with X ``[B, n_inputs]`` in ``kernel.inputs`` order, or ``kernel(**arrays)``
     by input name; returns ``[B]`` for one output, ``[B, n_outputs]`` otherwise."""
 
-    def __init__(self, plan, generated, namespace, defuzz: str, backend: str = "numpy"):
+    def __init__(self, plan, generated, namespace, defuzz: str, backend: str = "numpy", fused=None):
         self.inputs = tuple(KernelInput(i.name, i.signal, i.range, i.policy) for i in plan.inputs)
         self.outputs = tuple(KernelOutput(o.name, o.range) for o in plan.outputs)
         self.source = generated.source
@@ -79,6 +80,13 @@ class Kernel:
         self._strict_inputs = tuple(k for k, p in enumerate(policies) if p != "nan")
         # scalar path: (lo, hi) per input for clipping on floats, None for matlab
         self._scalar_bounds = tuple(None if p == "matlab" else (i.lo, i.hi) for i, p in zip(plan.inputs, policies))
+        # the fused loop (numba), where it covers the plan: (function, tables) or None
+        self._fused = fused
+        self.jit = fused is not None
+        self._fused_clips = not (self._error_inputs or self._nan_inputs)  # it applies clip/matlab itself
+        self._fused_lo = np.ascontiguousarray(self._clip_lo[:, 0])
+        self._fused_hi = np.ascontiguousarray(self._clip_hi[:, 0])
+        self._fused_open = (np.full(n, -np.inf), np.full(n, np.inf))
 
     def __repr__(self) -> str:
         ins = ", ".join(i.name for i in self.inputs)
@@ -168,9 +176,15 @@ class Kernel:
             if fast is not None:
                 out = np.array(fast)
                 return out if self._n_out == 1 else out.reshape(1, -1)
-        Xc, blank = self._prepare(X)
+        if self._fused is not None:
+            # C-ordered arrays only, so numba compiles (and caches) one specialisation
+            OUT = np.empty((self._n_out, B))
+            self._run_fused(np.ascontiguousarray(X), OUT)
+            result = OUT.T.copy() if self._n_out > 1 else OUT[0]
+            return result[0] if shape == () else result
         result = np.empty((B, self._n_out)) if self._n_out > 1 else np.empty(B)
         OUT = result.T if self._n_out > 1 else result.reshape(1, B)
+        Xc, blank = self._prepare(X)
         if self._errstate:
             with np.errstate(all="ignore"):
                 self._run(Xc, OUT, B)
@@ -179,6 +193,19 @@ class Kernel:
         if blank is not None and blank.any():
             OUT[:, blank] = np.nan
         return result[0] if shape == () else result
+
+    def _run_fused(self, X, OUT):
+        fn, tables = self._fused
+        if self._fused_clips:
+            bad = fn(X, OUT, self._fused_lo, self._fused_hi, *tables)
+            if bad >= 0:
+                self._prepare(X)  # raises the InputError naming the input and row, as without the loop
+                raise AssertionError("the fused loop saw a NaN the policy check did not")
+            return
+        Xc, blank = self._prepare(X)
+        fn(Xc, OUT, *self._fused_open, *tables)
+        if blank is not None and blank.any():
+            OUT[:, blank] = np.nan
 
     def _workspace(self) -> Workspace:
         ws = getattr(self._local, "ws", None)

@@ -1,0 +1,104 @@
+"""The fused loop (numba) against the generated numpy code it stands in for: same numbers on
+generated rulebooks, across block boundaries, with several outputs, and the same errors."""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import fuzzyc
+from fuzzyc.compiler import InputError, fused
+from spec_paper import paper_rulebook
+from test_compiler_semantics import SETTINGS, _near_tie, _points, rulebooks
+
+pytest.importorskip("numba")
+
+TWO_OUTPUTS = """
+rulebook two
+system mamdani
+and min
+or probor
+implication prod
+aggregation sum
+defuzzify centroid
+input d [0, 10]
+    near: trapezoid(0, 0, 2, 5)
+    far: gaussian(2, 10)
+input v [-1, 1] out_of_range matlab
+    slow: bell(0.5, 2, 0)
+    fast: sigmoid(8, 0.5)
+output a [0, 1]
+    lo: triangle(0, 0, 0.6)
+    hi: triangle(0.3, 1, 1)
+output b [-2, 2] default 0
+    neg: gaussian(0.8, -1)
+    pos: gaussian(0.8, 1)
+if d is near or v is very fast then a is lo, b is neg
+if d is far and v is not slow then a is hi
+if d is somewhat far then b is pos weight 0.5
+"""
+
+
+def _read(a):
+    """(input, term) pairs an antecedent reads."""
+    if hasattr(a, "term"):
+        return {(a.variable, a.term)}
+    items = a.items if hasattr(a, "items") else (a.item,)
+    return set().union(*(_read(i) for i in items))
+
+
+def _covered(rb) -> bool:
+    shapes = {(v.name, t.name): t.membership.type for v in rb.inputs for t in v.terms}
+    read = set().union(*(_read(r.antecedent) for r in rb.rules))
+    return all(shapes[k] in fused.SHAPES for k in read)
+
+
+@SETTINGS
+@given(rulebooks(), st.integers(0, 1000))
+def test_fused_equals_generated_numpy(rb, seed):
+    X = _points(rb, 40, seed)
+    jit = fuzzyc.compile(rb)
+    assert jit.jit == _covered(rb)  # otherwise this compares the numpy code with itself
+    got, want = jit(X), fuzzyc.compile(rb, jit=False)(X)
+    if rb.operators.defuzzifier in ("mom", "som", "lom", "bisector"):
+        keep = np.array([not _near_tie(rb, row) for row in X])  # see the reference test
+        got, want = got[keep], want[keep]
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+
+
+def test_fused_across_blocks_and_outputs():
+    rb = fuzzyc.loads(TWO_OUTPUTS, path="two.fz")
+    jit, numpy = fuzzyc.compile(rb), fuzzyc.compile(rb, jit=False)
+    assert jit.jit and not numpy.jit
+    rng = np.random.default_rng(1)
+    B = 3 * 128 + 5  # rows in three full blocks and a partial one
+    X = np.column_stack([rng.uniform(-1, 11, B), rng.uniform(-3, 3, B)])
+    X[7] = [np.inf, -np.inf]  # far outside: the matlab policy evaluates them as they are
+    got = jit(X)
+    assert got.shape == (B, 2)
+    np.testing.assert_allclose(got, numpy(X), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(jit(d=X[:, 0], v=X[:, 1]), got, rtol=0, atol=0)
+
+
+def test_paper_kernel_fused_matches_conformance_order_of_magnitude_better_than_tolerance():
+    rb = paper_rulebook()
+    rng = np.random.default_rng(2)
+    X = np.column_stack([rng.uniform(-0.1, 0.4, 5000), rng.uniform(-0.4, 0.4, 5000), rng.uniform(-1, 16, 5000)])
+    k = fuzzyc.compile(rb)
+    assert k.jit
+    np.testing.assert_allclose(k(X), fuzzyc.compile(rb, jit=False)(X), rtol=0, atol=1e-14)
+
+
+def test_fused_nan_names_input_and_row():
+    k = fuzzyc.compile(paper_rulebook())
+    X = np.tile([0.1, 0.0, 3.0], (300, 1))
+    X[200, 2] = np.nan  # in the second block
+    with pytest.raises(InputError, match=r"obstacle_distance.* NaN at row 200"):
+        k(X)
+
+
+def test_jit_required_where_not_covered():
+    with pytest.raises(ValueError, match="jit=True"):
+        fuzzyc.compile(paper_rulebook(), defuzz="exact", jit=True)
+    assert fuzzyc.compile(paper_rulebook(), jit=True).jit
+    assert not fuzzyc.compile(paper_rulebook(), defuzz="exact").jit
