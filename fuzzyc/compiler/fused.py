@@ -29,6 +29,11 @@ _SHAPE_CODE = {name: k for k, name in enumerate(SHAPES)}
 _NODE_CODE = {"and": 0, "or": 1, "not": 2, "max": 3}
 _DEFUZZ_CODE = {"centroid": 0, "bisector": 1, "mom": 2, "som": 3, "lom": 4}
 
+BLOCK = 128
+"""Rows per pass of the loop: each stage runs over a block of rows in its innermost loop, so the
+compiler can use SIMD lanes across rows; the block's scratch (a few hundred rows of doubles)
+stays in L1/L2."""
+
 
 class Tables(NamedTuple):
     """The plan as flat arrays, in the loop's argument order."""
@@ -120,6 +125,41 @@ def tables(plan, defuzz: str) -> Tables | None:
         grid=f64(np.array(grids)),
         no_fire=f64(no_fire),
     )
+
+
+INT_FIELDS = ("row_input", "row_shape", "atom_row", "atom_negated", "node_op", "node_a", "node_b",
+              "codes", "output_units", "unit_members", "member_root", "cover_unit")
+FLOAT_FIELDS = ("row_params", "atom_power", "member_weight", "cover_mu", "grid", "no_fire")
+
+
+def pack(t: Tables, lo, hi) -> tuple[np.ndarray, np.ndarray]:
+    """The tables as one int64 and one float64 array, the layout ``fused_loop.evaluate`` reads:
+    one array each costs one argument to numba's dispatcher (about 0.15 us per array) and the
+    reward of one robot is called every simulated step. ``lo``/``hi``: the inputs' clip bounds."""
+    dims = [len(lo), len(t.row_input), len(t.atom_row), len(t.node_op), len(t.unit_members) - 1,
+            len(t.member_root), t.grid.shape[1], t.cover_unit.shape[2], len(t.no_fire)]
+    head = len(dims) + len(INT_FIELDS) + len(FLOAT_FIELDS)
+    ints, at = [], head
+    offsets = []
+    for name in INT_FIELDS:
+        a = np.ravel(getattr(t, name))
+        offsets.append(at)
+        ints.append(a)
+        at += len(a)
+    floats, fat = [np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)], 2 * len(lo)
+    for name in FLOAT_FIELDS:
+        a = np.ravel(getattr(t, name))
+        offsets.append(fat)
+        floats.append(a)
+        fat += len(a)
+    header = np.array(dims + offsets, dtype=np.int64)
+    return (np.ascontiguousarray(np.concatenate([header] + ints), dtype=np.int64),
+            np.ascontiguousarray(np.concatenate(floats), dtype=np.float64))
+
+
+def scratch_size(t: Tables, n_inputs: int) -> int:
+    A, M, U, S = len(t.atom_row), len(t.node_op), len(t.unit_members) - 1, t.grid.shape[1]
+    return (n_inputs + len(t.row_input) + A + M + U + 2 + S + 2) * BLOCK + S
 
 
 _loop = None

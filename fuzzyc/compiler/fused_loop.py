@@ -7,6 +7,8 @@ import math
 import numba
 import numpy as np
 
+from fuzzyc.compiler.fused import BLOCK
+
 # error_model="numpy": a float division by zero gives inf/NaN as numpy does, never an exception
 # (the shapes branch on their parameters so that none happens in range anyway).
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -141,59 +143,73 @@ def _defuzzify(kind, agg, grid, no_fire):
     return grid[best]
 
 
-BLOCK = 128
-"""Rows per pass: each stage runs over a block of rows in its innermost loop, so the compiler
-can use SIMD lanes across rows; the block's scratch (about 300 rows of doubles) stays in L1/L2."""
-
-
 @_jit
-def _memberships(shape, p, x, out, n):
-    if shape == 0 and p[0] < p[1] < p[2]:
-        a, b, c = p[0], p[1], p[2]
+def _memberships(shape, params, j, x, k, mu, n):
+    """mu[j, :n] <- shape ``shape`` with ``params[j]`` at x[k, :n]. Rows are indexed in place, not
+    sliced: a slice is an array object with a reference count, which costs more than one row's
+    arithmetic when a call has one row."""
+    a, b, c = params[j, 0], params[j, 1], params[j, 2]
+    if shape == 0 and a < b < c:
         for r in range(n):
-            out[r] = max(min((x[r] - a) / (b - a), (c - x[r]) / (c - b)), 0.0)
+            mu[j, r] = max(min((x[k, r] - a) / (b - a), (c - x[k, r]) / (c - b)), 0.0)
         return
+    p = params[j]
     for r in range(n):
-        out[r] = membership(shape, p, x[r])
+        mu[j, r] = membership(shape, p, x[k, r])
 
 
 @_jit
-def _centroid_min_max(strength, cover_unit, cover_mu, grid, num, den, n):
+def _centroid_min_max(strength, cover_unit, cover_mu, grid, o, num, den, n):
     """The toolbox's defaults (min implication, max aggregation, centroid) with at most two
     units per sample: each sample's aggregate stays in a register on its way into the sums."""
-    for i in range(grid.shape[0]):
-        yi = grid[i]
-        s0, m0, s1, m1 = strength[cover_unit[i, 0]], cover_mu[i, 0], strength[cover_unit[i, 1]], cover_mu[i, 1]
+    for i in range(grid.shape[1]):
+        yi = grid[o, i]
+        u0, m0, u1, m1 = cover_unit[o, i, 0], cover_mu[o, i, 0], cover_unit[o, i, 1], cover_mu[o, i, 1]
         for r in range(n):
-            t = max(min(s0[r], m0), min(s1[r], m1))
+            t = max(min(strength[u0, r], m0), min(strength[u1, r], m1))
             num[r] += yi * t
             den[r] += t
 
 
 @_jit
-def evaluate(X, OUT, lo, hi, row_input, row_shape, row_params, atom_row, atom_power, atom_negated,
-             node_op, node_a, node_b, codes, output_units, unit_members, member_root, member_weight,
-             cover_unit, cover_mu, grid, no_fire):
-    """X [n_inputs, B] raw inputs, clipped here to [lo, hi] per input (+-inf for none); OUT
-    [n_outputs, B] written. Returns -1, or the first row with a NaN input (nothing else is then
-    guaranteed about OUT: the caller raises)."""
-    n_in, B = X.shape
-    R = row_input.shape[0]
-    A = atom_row.shape[0]
-    M = node_op.shape[0]
-    U = unit_members.shape[0] - 1
-    S = grid.shape[1]
-    D = cover_unit.shape[2]
+def evaluate(X, OUT, ints, floats, scratch):
+    """X [n_inputs, B] raw inputs, clipped here to the bounds at the head of ``floats`` (+-inf
+    for none); OUT [n_outputs, B] written; ``ints``/``floats`` are ``fused.pack``'s tables,
+    ``scratch`` at least ``fused.scratch_size`` doubles. Returns -1, or the first row with a
+    NaN input (OUT is then incomplete: the caller raises)."""
+    n_in, R, A, M, U, E, S, D, n_out = ints[0], ints[1], ints[2], ints[3], ints[4], ints[5], ints[6], ints[7], ints[8]
+    o = ints[9:21]
+    f = ints[21:27]
+    row_input, row_shape = ints[o[0]:o[0] + R], ints[o[1]:o[1] + R]
+    atom_row, atom_negated = ints[o[2]:o[2] + A], ints[o[3]:o[3] + A]
+    node_op, node_a, node_b = ints[o[4]:o[4] + M], ints[o[5]:o[5] + M], ints[o[6]:o[6] + M]
+    codes = ints[o[7]:o[7] + 6]
+    output_units, unit_members = ints[o[8]:o[8] + n_out + 1], ints[o[9]:o[9] + U + 1]
+    member_root = ints[o[10]:o[10] + E]
+    cover_unit = ints[o[11]:o[11] + n_out * S * D].reshape((n_out, S, D))
+    lo, hi = floats[0:n_in], floats[n_in:2 * n_in]
+    row_params = floats[f[0]:f[0] + 4 * R].reshape((R, 4))
+    atom_power, member_weight = floats[f[1]:f[1] + A], floats[f[2]:f[2] + E]
+    cover_mu = floats[f[3]:f[3] + n_out * S * D].reshape((n_out, S, D))
+    grid, no_fire = floats[f[4]:f[4] + n_out * S].reshape((n_out, S)), floats[f[5]:f[5] + n_out]
+    at = 0
+    x = scratch[at:at + n_in * BLOCK].reshape((n_in, BLOCK))
+    at += n_in * BLOCK
+    mu = scratch[at:at + R * BLOCK].reshape((R, BLOCK))
+    at += R * BLOCK
+    W = scratch[at:at + (A + M) * BLOCK].reshape((A + M, BLOCK))
+    at += (A + M) * BLOCK
+    # row U stays zero (the covers' padding), row U + 1 is the spare for combining members
+    strength = scratch[at:at + (U + 2) * BLOCK].reshape((U + 2, BLOCK))
+    strength[U, :] = 0.0
+    at += (U + 2) * BLOCK
+    agg = scratch[at:at + S * BLOCK].reshape((S, BLOCK))
+    at += S * BLOCK
+    num = scratch[at:at + BLOCK]
+    den = scratch[at + BLOCK:at + 2 * BLOCK]
+    one = scratch[at + 2 * BLOCK:at + 2 * BLOCK + S]
+    B = X.shape[1]
     and_prod, or_probor, impl_prod, agg_kind, combine_add, defuzz = codes[0], codes[1], codes[2], codes[3], codes[4], codes[5]
-    x = np.empty((n_in, BLOCK))
-    mu = np.empty((R, BLOCK))
-    W = np.empty((A + M, BLOCK))
-    strength = np.zeros((U + 1, BLOCK))  # row U stays zero: the covers' padding
-    agg = np.empty((S, BLOCK))
-    spare = np.empty(BLOCK)
-    num = np.empty(BLOCK)
-    den = np.empty(BLOCK)
-    one = np.empty(S)
     for start in range(0, B, BLOCK):
         n = min(BLOCK, B - start)
         for k in range(n_in):
@@ -203,98 +219,98 @@ def evaluate(X, OUT, lo, hi, row_input, row_shape, row_params, atom_row, atom_po
                     return start + r
                 x[k, r] = min(max(v, lo[k]), hi[k])
         for j in range(R):
-            _memberships(row_shape[j], row_params[j], x[row_input[j]], mu[j], n)
+            _memberships(row_shape[j], row_params, j, x, row_input[j], mu, n)
         for a in range(A):
-            src, dst, power, negated = mu[atom_row[a]], W[a], atom_power[a], atom_negated[a]
+            src, power, negated = atom_row[a], atom_power[a], atom_negated[a]
             for r in range(n):
-                v = src[r] if power == 1.0 else src[r] ** power
-                dst[r] = 1.0 - v if negated else v
+                v = mu[src, r] if power == 1.0 else mu[src, r] ** power
+                W[a, r] = 1.0 - v if negated else v
         for m in range(M):
-            op = node_op[m]
-            p, dst = W[node_a[m]], W[A + m]
+            op, p, q, dst = node_op[m], node_a[m], node_b[m], A + m
             if op == 2:
                 for r in range(n):
-                    dst[r] = 1.0 - p[r]
-                continue
-            q = W[node_b[m]]
-            if op == 0 and and_prod:
+                    W[dst, r] = 1.0 - W[p, r]
+            elif op == 0 and and_prod:
                 for r in range(n):
-                    dst[r] = p[r] * q[r]
+                    W[dst, r] = W[p, r] * W[q, r]
             elif op == 0:
                 for r in range(n):
-                    dst[r] = min(p[r], q[r])
+                    W[dst, r] = min(W[p, r], W[q, r])
             elif op == 1 and or_probor:
                 for r in range(n):
-                    dst[r] = (p[r] + q[r]) - p[r] * q[r]
+                    W[dst, r] = (W[p, r] + W[q, r]) - W[p, r] * W[q, r]
             else:
                 for r in range(n):
-                    dst[r] = max(p[r], q[r])
+                    W[dst, r] = max(W[p, r], W[q, r])
+        spare = U + 1
         for u in range(U):
-            # ping-pong between two rows, ending in the unit's: combining in place would be a
+            # ping-pong with the spare row, ending in the unit's: combining in place would be a
             # masked store per SIMD lane
             first, last = unit_members[u], unit_members[u + 1]
             if last == first:
-                strength[u, :n] = 0.0
+                for r in range(n):
+                    strength[u, r] = 0.0
             for e in range(first, last):
-                src, wt = W[member_root[e]], member_weight[e]
-                dst = strength[u] if (last - 1 - e) % 2 == 0 else spare
+                src, wt = member_root[e], member_weight[e]
+                dst = u if (last - 1 - e) % 2 == 0 else spare
                 if e == first:
                     for r in range(n):
-                        dst[r] = wt * src[r]
+                        strength[dst, r] = wt * W[src, r]
                     continue
-                prev = spare if (last - 1 - e) % 2 == 0 else strength[u]
+                prev = spare if dst == u else u
                 if combine_add:
                     for r in range(n):
-                        dst[r] = prev[r] + wt * src[r]
+                        strength[dst, r] = strength[prev, r] + wt * W[src, r]
                 else:
                     for r in range(n):
-                        dst[r] = max(prev[r], wt * src[r])
-        for o in range(output_units.shape[0] - 1):
+                        strength[dst, r] = max(strength[prev, r], wt * W[src, r])
+        for o in range(n_out):
             centroid = defuzz == 0
             if centroid:
-                num[:n] = 0.0
-                den[:n] = 0.0
+                for r in range(n):
+                    num[r] = 0.0
+                    den[r] = 0.0
             if centroid and D == 2 and agg_kind == 0 and not impl_prod:
-                _centroid_min_max(strength, cover_unit[o], cover_mu[o], grid[o], num, den, n)
+                _centroid_min_max(strength, cover_unit, cover_mu, grid, o, num, den, n)
                 for r in range(n):
                     OUT[o, start + r] = num[r] / den[r] if den[r] > 0.0 else no_fire[o]
                 continue
             for i in range(S):
-                yi, cu, cm = grid[o, i], cover_unit[o, i], cover_mu[o, i]
-                g = agg[i]
+                yi = grid[o, i]
                 # each sample's aggregate in a register over its cover (one or two units in a
                 # table of triangles): accumulating into memory would be a masked store per lane
                 if D == 1:
-                    s0, m0 = strength[cu[0]], cm[0]
+                    u0, m0 = cover_unit[o, i, 0], cover_mu[o, i, 0]
                     for r in range(n):
-                        g[r] = s0[r] * m0 if impl_prod else min(s0[r], m0)
+                        agg[i, r] = strength[u0, r] * m0 if impl_prod else min(strength[u0, r], m0)
                 elif D == 2:
-                    s0, m0, s1, m1 = strength[cu[0]], cm[0], strength[cu[1]], cm[1]
+                    u0, m0, u1, m1 = cover_unit[o, i, 0], cover_mu[o, i, 0], cover_unit[o, i, 1], cover_mu[o, i, 1]
                     for r in range(n):
-                        a = s0[r] * m0 if impl_prod else min(s0[r], m0)
-                        b = s1[r] * m1 if impl_prod else min(s1[r], m1)
+                        a = strength[u0, r] * m0 if impl_prod else min(strength[u0, r], m0)
+                        b = strength[u1, r] * m1 if impl_prod else min(strength[u1, r], m1)
                         if agg_kind == 0:
-                            g[r] = max(a, b)
+                            agg[i, r] = max(a, b)
                         elif agg_kind == 1:
-                            g[r] = a + b
+                            agg[i, r] = a + b
                         else:
-                            g[r] = (a + b) - a * b
+                            agg[i, r] = (a + b) - a * b
                 else:
                     for r in range(n):
                         t = 0.0
                         for d in range(D):
-                            v = strength[cu[d], r] * cm[d] if impl_prod else min(strength[cu[d], r], cm[d])
+                            u, mud = cover_unit[o, i, d], cover_mu[o, i, d]
+                            v = strength[u, r] * mud if impl_prod else min(strength[u, r], mud)
                             if agg_kind == 0:
                                 t = max(t, v)
                             elif agg_kind == 1:
                                 t = t + v
                             else:
                                 t = (t + v) - t * v
-                        g[r] = t
+                        agg[i, r] = t
                 if centroid:
                     for r in range(n):
-                        num[r] += yi * g[r]
-                        den[r] += g[r]
+                        num[r] += yi * agg[i, r]
+                        den[r] += agg[i, r]
             if centroid:
                 for r in range(n):
                     OUT[o, start + r] = num[r] / den[r] if den[r] > 0.0 else no_fire[o]

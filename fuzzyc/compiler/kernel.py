@@ -80,13 +80,17 @@ class Kernel:
         self._strict_inputs = tuple(k for k, p in enumerate(policies) if p != "nan")
         # scalar path: (lo, hi) per input for clipping on floats, None for matlab
         self._scalar_bounds = tuple(None if p == "matlab" else (i.lo, i.hi) for i, p in zip(plan.inputs, policies))
-        # the fused loop (numba), where it covers the plan: (function, tables) or None
-        self._fused = fused
+        # the fused loop (numba), where it covers the plan: its function, and the plan packed
+        # with the clip bounds (policies clip/matlab: it clips) or with none (others: _prepare)
         self.jit = fused is not None
-        self._fused_clips = not (self._error_inputs or self._nan_inputs)  # it applies clip/matlab itself
-        self._fused_lo = np.ascontiguousarray(self._clip_lo[:, 0])
-        self._fused_hi = np.ascontiguousarray(self._clip_hi[:, 0])
-        self._fused_open = (np.full(n, -np.inf), np.full(n, np.inf))
+        self._fused = None
+        if fused is not None:
+            from fuzzyc.compiler.fused import pack, scratch_size
+
+            fn, tables = fused
+            clips = not (self._error_inputs or self._nan_inputs)
+            lo, hi = (self._clip_lo[:, 0], self._clip_hi[:, 0]) if clips else (np.full(n, -np.inf), np.full(n, np.inf))
+            self._fused = (fn, *pack(tables, lo, hi), scratch_size(tables, n), clips)
 
     def __repr__(self) -> str:
         ins = ", ".join(i.name for i in self.inputs)
@@ -195,15 +199,18 @@ class Kernel:
         return result[0] if shape == () else result
 
     def _run_fused(self, X, OUT):
-        fn, tables = self._fused
-        if self._fused_clips:
-            bad = fn(X, OUT, self._fused_lo, self._fused_hi, *tables)
+        fn, ints, floats, size, clips = self._fused
+        scratch = getattr(self._local, "scratch", None)
+        if scratch is None:
+            scratch = self._local.scratch = np.empty(size)
+        if clips:
+            bad = fn(X, OUT, ints, floats, scratch)
             if bad >= 0:
                 self._prepare(X)  # raises the InputError naming the input and row, as without the loop
                 raise AssertionError("the fused loop saw a NaN the policy check did not")
             return
         Xc, blank = self._prepare(X)
-        fn(Xc, OUT, *self._fused_open, *tables)
+        fn(Xc, OUT, ints, floats, scratch)
         if blank is not None and blank.any():
             OUT[:, blank] = np.nan
 
