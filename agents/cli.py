@@ -13,6 +13,7 @@ from pathlib import Path
 
 from agents import checkpoint, rundir
 from agents.config import (
+    DEFAULT_PRESET,
     PRESETS,
     Config,
     ConfigError,
@@ -46,7 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--out", type=Path, help="run directory to create")
     train.add_argument("--resume", type=Path, metavar="DIR", help="continue the run in DIR from its checkpoint")
     train.add_argument("--force", action="store_true", help="reuse a non-empty --out, deleting its old run files")
-    train.add_argument("--preset", choices=sorted(PRESETS), default="default", help="hyperparameter preset")
+    train.add_argument("--preset", choices=sorted(PRESETS), default=DEFAULT_PRESET, help=f"hyperparameter preset (default {DEFAULT_PRESET})")
     train.add_argument("--config", type=Path, help="YAML or JSON file of config overrides")
     train.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override one config field")
     train.add_argument("--num-envs", type=int, help="sub-environments stepped together")
@@ -86,7 +87,7 @@ def _config_keys() -> str:
             line = " "
         line += " " + item
     lines.append(line)
-    return "config keys for --set and --config (defaults of the 'default' preset; agents/config.py\nexplains each):\n" + "\n".join(lines)
+    return "config keys for --set and --config (the 'large' preset's values; agents/config.py\nexplains each):\n" + "\n".join(lines)
 
 
 def _env_options(parser: argparse.ArgumentParser) -> None:

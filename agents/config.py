@@ -91,7 +91,7 @@ class Config:
     """keep the replay buffer in checkpoints (needed for an exact resume; can be large)."""
     torch_threads: int = 1
     """intra-op torch threads; 1 because two threads next to a busy process run ~50x slower."""
-    preset: str = "default"
+    preset: str = "large"
     """name of the preset this config started from (informational)."""
 
     def to_dict(self) -> dict[str, Any]:
@@ -132,12 +132,21 @@ PRESETS: dict[str, dict[str, Any]] = {
         noise_sigma_decay=1e-5,
         episodes=10000,
     ),
-    # Larger networks and the modern DDPG/TD3 defaults.
-    "default": dict(),
+    # Larger networks and the modern DDPG/TD3 defaults (the field defaults above). On fuzzynav
+    # it learned less than "matlab" in the same steps (README, Results), so it is not the
+    # default there; on Pendulum it is the benchmark's configuration.
+    "large": dict(),
 }
 
 
+DEFAULT_PRESET = "matlab"
+"""What `fuzzynav train` and experiments start from: the MathWorks agent learned more on fuzzynav
+(0.55 vs 0.42 success on the simple map, fuzzy reward, 3 seeds of 40 000 steps each)."""
+
+
 def preset(name: str) -> Config:
+    if name == "default":  # run directories and experiment files written before the rename
+        name = "large"
     if name not in PRESETS:
         raise ConfigError(f"unknown preset {name!r}; choose from {', '.join(PRESETS)}")
     return Config(**PRESETS[name], preset=name)

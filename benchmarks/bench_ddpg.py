@@ -52,7 +52,7 @@ def mean_return(policy, episodes_seeds=EVAL_SEEDS) -> float:
 
 def run_ours(seed: int, steps: int, threads: int) -> tuple[float, float]:
     config = apply_overrides(
-        preset("default"),
+        preset("large"),
         dict(
             env_id="Pendulum-v1",
             seed=seed,

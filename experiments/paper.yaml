@@ -3,6 +3,7 @@
 # evaluated on every test map. Paths are relative to this file.
 #
 #   fuzzynav experiment experiments/paper.yaml --out runs/paper                  # the full run
+#   fuzzynav experiment experiments/paper.yaml --profile large --out runs/paper-large
 #   fuzzynav experiment experiments/paper.yaml --profile quick --out runs/quick  # ~3 minutes
 name: paper
 description: fuzzy (Table 1) vs constant-values reward, DDPG on fuzzynav/Avoid-v0
@@ -20,9 +21,8 @@ seeds: [0, 1, 2]
 training:
   map: simple
   task: avoid
-  preset: default
-  steps: 40000             # env steps (40+ episodes); the paper trains up to 6000 episodes;
-                           # the whole run took 42 minutes on 2 cores (README, Results)
+  preset: matlab           # the MathWorks agent (SPEC section 3); profile 'large' for the other
+  steps: 40000             # env steps (40+ episodes); the paper trains up to 6000 episodes
   checkpoint_every: 25     # episodes between checkpoints: what an interrupted run loses at most
   config:                  # any agents.config.Config field (as `fuzzynav train --set`)
     num_envs: 1            # one robot: MATLAB's setting, and resume is exact
@@ -48,6 +48,6 @@ profiles:
       config: {random_steps: 1000, learning_starts: 1000}
     evaluation:
       tasks: 200
-  matlab:                  # the same comparison with the MathWorks agent (SPEC's networks and options)
+  large:                   # the same comparison with larger networks (preset 'large'): it learned less
     training:
-      preset: matlab
+      preset: large

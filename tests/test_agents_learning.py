@@ -41,7 +41,7 @@ def trained_actor(tmp_path, config) -> Actor:
 @pytest.mark.slow
 def test_pendulum_return_improves(tmp_path):
     config = apply_overrides(
-        preset("default"),
+        preset("large"),
         dict(env_id="Pendulum-v1", steps=8000, episodes=None, actor_hidden=[64, 64], critic_hidden=[64, 64],
              actor_lr=1e-3, critic_lr=1e-3, random_steps=1000, learning_starts=1000, checkpoint_every=0),
     )  # fmt: skip
@@ -54,7 +54,7 @@ def test_pendulum_return_improves(tmp_path):
 @pytest.mark.slow
 def test_fake_nav_learns_to_avoid_the_walls(tmp_path):
     config = apply_overrides(
-        preset("default"),
+        preset("large"),
         dict(env_id=fake.ENV_ID, steps=6000, episodes=None, actor_hidden=[64, 64], critic_hidden=[64, 64],
              random_steps=1000, learning_starts=1000, checkpoint_every=0),
     )  # fmt: skip

@@ -26,7 +26,7 @@ TINY = dict(
 
 
 def config(**changes):
-    return apply_overrides(preset("default"), {"env_id": fake.ENV_ID, **TINY, **changes})
+    return apply_overrides(preset("large"), {"env_id": fake.ENV_ID, **TINY, **changes})
 
 
 def run(tmp_path, name, cfg, resume=None):

@@ -112,7 +112,7 @@ def test_matlab_preset_builds_specs_networks():
 
 def small_config(**changes) -> Config:
     base = dict(actor_hidden=[16, 16], critic_hidden=[16, 16], batch_size=8)
-    return apply_overrides(preset("default"), {**base, **changes})
+    return apply_overrides(preset("large"), {**base, **changes})
 
 
 def batch(rng, n=8, obs_dim=3, act_dim=2, terminated=0.0):
@@ -196,6 +196,16 @@ def test_matlab_preset_has_specs_options():
         1e-3, 1e-4, 1e-4, 1.0, 0.995, 128, 1_000_000, 1e-3,
     )
     assert (c.noise, c.noise_sigma, c.noise_sigma_decay) == ("ou", 0.1, 1e-5)
+
+
+def test_train_starts_from_the_matlab_preset_and_old_names_still_load():
+    from agents.cli import _new_config, build_parser
+
+    args = build_parser().parse_args(["train", "--rulebook", "rulebooks/paper.fz", "--out", "x"])
+    config = _new_config(args)
+    assert (config.preset, config.actor_hidden, config.batch_size) == ("matlab", [50, 50], 128)
+    old = preset("default")  # config.json files written before 'default' became 'large'
+    assert old.preset == "large" and old.actor_hidden == Config().actor_hidden != [50, 50]
 
 
 # --- metrics ----------------------------------------------------------------------------------

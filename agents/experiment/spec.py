@@ -14,7 +14,7 @@ from typing import Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from agents.config import ConfigError, apply_overrides, preset
+from agents.config import DEFAULT_PRESET, ConfigError, apply_overrides, preset
 
 BUILTIN_MAPS = ("simple", "complex", "office")
 
@@ -43,7 +43,7 @@ class RulebookEntry(_Strict):
 class Training(_Strict):
     map: str = "simple"
     task: Literal["avoid", "goal"] = "avoid"
-    preset: str = "default"
+    preset: str = DEFAULT_PRESET
     episodes: int | None = Field(None, ge=1)
     steps: int | None = Field(None, ge=1)
     checkpoint_every: int = Field(25, ge=0)
