@@ -288,7 +288,7 @@ def main(argv=None) -> int:
         print(f"  vs {label:<20} " + ("; ".join(parts) if parts else "n/a"))
     print()
     print("peak memory allocated by one call at batch 100000 (tracemalloc; torch's allocator is not traced,")
-    print("nor the fused loop's few kilobytes of scratch, which numba allocates itself):")
+    print("nor the fused loop's per-thread scratch, about 200 KB, allocated on the first call):")
     for kind, label in KERNELS:
         if kind != "torch":
             print(f"  {label:<22} {peak_memory(kind, 100_000):8.1f} MB")
