@@ -10,8 +10,10 @@ mirrored *frames* (+x, -x, +y, -y), so every ray runs towards increasing cell in
 space a second table, the largest free box ahead of each cell (towards the ray's next lines),
 lets a ray jump over many lines at once. A 12 m beam on a 0.1 m grid costs about five steps.
 
-Two implementations of the same arithmetic, bit for bit (tests check):
+Three implementations of the same arithmetic, bit for bit (tests check):
 
+* ``sim.lidar_jit``: ``_walk_few`` compiled with numba, used for every scan when numba is
+  installed (a few microseconds per robot);
 * ``_walk``: numpy, all rays at once, in rounds (jump, then walk a fixed number of lines;
   most rays end in the first round);
 * ``_walk_few``: plain Python over floats, for the handful of beams of one robot, where numpy's
@@ -264,7 +266,9 @@ class Lidar:
     """A lidar of fixed layout on one map: ``ranges(pose)`` for a batch of poses,
     ``ranges_one(x, y, cos, sin)`` for one robot (the same floats, without numpy's overhead)."""
 
-    def __init__(self, grid: OccupancyGrid, config: LidarConfig = LidarConfig()):
+    def __init__(self, grid: OccupancyGrid, config: LidarConfig = LidarConfig(), jit: bool | None = None):
+        """``jit``: walk with the compiled loop (``sim.lidar_jit``; None: when numba is
+        installed), or in numpy / plain Python (False)."""
         self.grid = grid
         self.config = config
         self.angles = config.angles
@@ -273,12 +277,29 @@ class Lidar:
         self._runs, self._clear = grid.lidar_lists
         self._rows, self._cols = grid.padded_up.shape
         self._t_max = config.max_range / grid.resolution
+        self._jit = None
+        if jit is not False:
+            try:
+                from sim import lidar_jit
+            except ImportError:
+                if jit:
+                    raise
+            else:
+                self._jit = lidar_jit
+                self._tables = lidar_jit.tables(grid)
 
     def ranges(self, pose: np.ndarray) -> np.ndarray:
         """Noise-free ranges [N, beams], metres, for poses [N, 3] (x, y, theta)."""
         pose = np.asarray(pose, dtype=np.float64)
         grid = self.grid
         beams = len(self.angles)
+        if self._jit is not None:
+            out = np.empty((len(pose), beams))
+            pose = np.ascontiguousarray(pose)
+            self._jit.scan_poses(*self._tables, self._rows, self._cols, pose, np.cos(pose[:, 2]), np.sin(pose[:, 2]),
+                                 float(grid.origin[0]), float(grid.origin[1]), self._cos, self._sin, self._t_max,
+                                 grid.resolution, out)
+            return out
         if len(pose) * beams <= FEW_RAYS:  # numpy's per-call overhead would dominate: plain Python
             c, s = np.cos(pose[:, 2]).tolist(), np.sin(pose[:, 2]).tolist()
             rows = [self.ranges_one(x, y, ci, si) for (x, y), ci, si in zip(pose[:, :2].tolist(), c, s)]
@@ -298,6 +319,11 @@ class Lidar:
         res = grid.resolution
         px = (x - grid.origin[0]) / res + 1.0
         py = (y - grid.origin[1]) / res + 1.0
+        if self._jit is not None:
+            out = np.empty(len(self._cos))
+            self._jit.scan(*self._tables, self._rows, self._cols, px, py, cos_th, sin_th, self._cos, self._sin,
+                           self._t_max, res, out)
+            return out.tolist()
         dxs = [cos_th * ca - sin_th * sa for ca, sa in zip(self._cos_list, self._sin_list)]
         dys = [sin_th * ca + cos_th * sa for ca, sa in zip(self._cos_list, self._sin_list)]
         beams = len(dxs)

@@ -45,7 +45,7 @@ def test_agents_never_imports_sim():
 @pytest.mark.parametrize("heavy, allowed", [
     ("torch", ("fuzzyc/compiler/torch", "agents/")),
     ("matplotlib", ("fuzzyc/plot", "agents/plots", "sim/render", "fuzzyc/commands/plot")),
-    ("numba", ("fuzzyc/compiler/fused_loop",)),
+    ("numba", ("fuzzyc/compiler/fused_loop", "sim/lidar_jit")),
 ])
 def test_heavy_libraries_only_where_used(heavy, allowed):
     where = {f for package in ("fuzzyc", "sim") for f, m in imports(package) if top(m) == heavy}

@@ -2,6 +2,8 @@
 and agreement with a brute-force ray/box intersection on the real maps."""
 from __future__ import annotations
 
+import importlib.util
+
 import numpy as np
 import pytest
 
@@ -124,11 +126,15 @@ def test_python_walk_equals_numpy_walk_bit_for_bit(name):
     x, y = grid.cell_to_world(cells[:, 0], cells[:, 1])
     pose = np.stack([x + rng.uniform(-0.5, 0.5, n) * grid.resolution, y, rng.uniform(-np.pi, np.pi, n)], 1)
     pose[:16, 2] = np.arange(16) * np.pi / 8 - np.pi  # beams along the axes and diagonals too
-    lidar = Lidar(grid, LidarConfig(max_range=15.0))
+    lidar = Lidar(grid, LidarConfig(max_range=15.0), jit=False)
     batched = lidar.ranges(pose)
     one = np.array([lidar.ranges_one(px, py, np.cos(th), np.sin(th)) for px, py, th in pose])
     np.testing.assert_array_equal(one, batched)
     np.testing.assert_array_equal(lidar.ranges(pose[:2]), batched[:2])  # the few-rays path
+    compiled = Lidar(grid, LidarConfig(max_range=15.0))  # numba's walk where installed
+    assert (compiled._jit is not None) == (importlib.util.find_spec("numba") is not None)
+    np.testing.assert_array_equal(compiled.ranges(pose), batched)
+    np.testing.assert_array_equal([compiled.ranges_one(px, py, np.cos(th), np.sin(th)) for px, py, th in pose], one)
     ang = (pose[:12, 2:3] + lidar.angles).ravel()
     ref = slab_reference(grid, np.repeat(pose[:12, 0], 7), np.repeat(pose[:12, 1], 7), ang, 15.0)
     np.testing.assert_allclose(one[:12].ravel(), ref, atol=1e-9)
