@@ -41,29 +41,38 @@ def best_rate(run, work: int, rounds: int) -> float:
     return work / best
 
 
-def single_env_rate(map_spec, rulebook, steps, rounds):
-    env = gym.make("fuzzynav/Avoid-v0", map=map_spec, rulebook=str(rulebook))
-    env.reset(seed=0)
+def single_env_rates(map_spec, rulebook_paths, steps, rounds):
+    """Steps/s of one env per rulebook, best of ``rounds``, the rulebooks' rounds interleaved
+    so that a slow spell of the machine hits them alike (their difference is a few percent)."""
     actions = np.random.default_rng(0).uniform(-1, 1, (steps, 2)).astype(np.float32)
+    envs = [gym.make("fuzzynav/Avoid-v0", map=map_spec, rulebook=str(r)) for r in rulebook_paths]
+    best = [np.inf] * len(envs)
+    for _ in range(rounds):
+        for k, env in enumerate(envs):
+            env.reset(seed=0)
+            t = time.perf_counter()
+            for a in actions:
+                _, _, term, trunc, _ = env.step(a)
+                if term or trunc:
+                    env.reset()
+            best[k] = min(best[k], time.perf_counter() - t)
+    return [steps / b for b in best]
 
-    def run():
-        for a in actions:
-            _, _, term, trunc, _ = env.step(a)
-            if term or trunc:
-                env.reset()
-    return best_rate(run, steps, rounds)
 
-
-def vector_env_rate(map_spec, rulebook, n, steps, rounds):
-    env = gym.make_vec("fuzzynav/Avoid-v0", num_envs=n, vectorization_mode="vector_entry_point",
-                       map=map_spec, rulebook=str(rulebook))
-    env.reset(seed=0)
+def vector_env_rates(map_spec, rulebook_paths, n, steps, rounds):
+    """Robot-steps/s of the vector env per rulebook, best of ``rounds``, rounds interleaved."""
     actions = np.random.default_rng(0).uniform(-1, 1, (steps, n, 2)).astype(np.float32)
-
-    def run():
-        for a in actions:
-            env.step(a)
-    return best_rate(run, steps * n, rounds)
+    envs = [gym.make_vec("fuzzynav/Avoid-v0", num_envs=n, vectorization_mode="vector_entry_point",
+                         map=map_spec, rulebook=str(r)) for r in rulebook_paths]
+    best = [np.inf] * len(envs)
+    for _ in range(rounds):
+        for k, env in enumerate(envs):
+            env.reset(seed=0)
+            t = time.perf_counter()
+            for a in actions:
+                env.step(a)
+            best[k] = min(best[k], time.perf_counter() - t)
+    return [steps * n / b for b in best]
 
 
 def reward_call_us(rulebook, batch, rounds, calls=2000):
@@ -162,20 +171,17 @@ def main(argv=None):
     rows = []  # (map, measure, value, unit, note)
     for label, spec in maps:
         grid = sim.load_map(spec)
-        s_const = single_env_rate(spec, constant, 300 if q else 3000, rounds)
-        s_paper = single_env_rate(spec, paper, 300 if q else 3000, rounds)
+        s_const, s_paper = single_env_rates(spec, (constant, paper), 300 if q else 3000, 3 * rounds)
         rows.append((label, "single env, gymnasium.make + wrappers, constant.fz", s_const, "steps/s", ">= 5,000"))
         rows.append((label, "single env, gymnasium.make + wrappers, paper.fz", s_paper, "steps/s", ">= 5,000"))
         rows.append((label, "fuzzy reward cost: step time paper.fz / constant.fz - 1", 100 * (s_const / s_paper - 1), "%", "<= 3 % (paper: +24 %)"))
-        v256 = {}
-        for n in (1, 64, 256):
-            for rb_name, rb in (("paper.fz", paper), ("constant.fz", constant)):
-                if rb is constant and n != 256:
-                    continue
-                rate = vector_env_rate(spec, rb, n, max(20, (40 if q else 400) // max(1, n // 16)), rounds)
-                v256[rb_name] = rate
-                rows.append((label, f"vector env N={n}, {rb_name}", rate, "robot-steps/s", ">= 100,000 at N=256" if n == 256 else ""))
-        rows.append((label, "fuzzy reward cost at N=256: paper.fz / constant.fz - 1", 100 * (v256["constant.fz"] / v256["paper.fz"] - 1), "%", "<= 3 %"))
+        for n in (1, 64):
+            rate, = vector_env_rates(spec, (paper,), n, max(20, (40 if q else 400) // max(1, n // 16)), rounds)
+            rows.append((label, f"vector env N={n}, paper.fz", rate, "robot-steps/s", ""))
+        v_paper, v_const = vector_env_rates(spec, (paper, constant), 256, 20 if q else 40, 3 * rounds)
+        rows.append((label, "vector env N=256, paper.fz", v_paper, "robot-steps/s", ">= 100,000 at N=256"))
+        rows.append((label, "vector env N=256, constant.fz", v_const, "robot-steps/s", ">= 100,000 at N=256"))
+        rows.append((label, "fuzzy reward cost at N=256: paper.fz / constant.fz - 1", 100 * (v_const / v_paper - 1), "%", "<= 3 %"))
         ours1 = lidar_rate(grid, 1, 200 if q else 2000, rounds)
         ours256 = lidar_rate(grid, 256, 5 if q else 40, rounds)
         rows.append((label, "lidar, 7 beams, one scan per call", ours1, "scans/s", ""))

@@ -60,6 +60,9 @@ def test_fused_equals_generated_numpy(rb, seed):
     jit = fuzzyc.compile(rb)
     assert jit.jit == _covered(rb)  # otherwise this compares the numpy code with itself
     got, want = jit(X), fuzzyc.compile(rb, jit=False)(X)
+    # the one-row function (Kernel.row, the simulator's path) is a separate loop: same numbers
+    rows = np.array([jit.row(*r)[0] for r in X])
+    np.testing.assert_allclose(rows, got, rtol=0, atol=1e-12)
     if rb.operators.defuzzifier in ("mom", "som", "lom", "bisector"):
         keep = np.array([not _near_tie(rb, row) for row in X])  # see the reference test
         got, want = got[keep], want[keep]
@@ -87,6 +90,15 @@ def test_paper_kernel_fused_matches_conformance_order_of_magnitude_better_than_t
     k = fuzzyc.compile(rb)
     assert k.jit
     np.testing.assert_allclose(k(X), fuzzyc.compile(rb, jit=False)(X), rtol=0, atol=1e-14)
+
+
+def test_fused_row_takes_ints_and_refuses_nan():
+    k = fuzzyc.compile(paper_rulebook())
+    assert k.row(0, 0, 3) == k.row(0.0, 0.0, 3.0)
+    two = k(np.array([[0.1, 0.0, 3.0], [0.2, 0.1, 9.0]]))  # the block loop, not the one-row one
+    assert k.row(0.1, 0.0, 3.0)[0] == pytest.approx(two[0], abs=1e-15)
+    with pytest.raises(InputError, match="angular_speed"):
+        k.row(0.1, float("nan"), 3.0)
 
 
 def test_fused_nan_names_input_and_row():

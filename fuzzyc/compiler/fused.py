@@ -162,11 +162,16 @@ def scratch_size(t: Tables, n_inputs: int) -> int:
     return (n_inputs + len(t.row_input) + A + M + U + 2 + S + 2) * BLOCK + S
 
 
+def row_work_size(t: Tables, n_inputs: int) -> int:
+    A, M, U, S = len(t.atom_row), len(t.node_op), len(t.unit_members) - 1, t.grid.shape[1]
+    return n_inputs + len(t.row_input) + A + M + U + 1 + S
+
+
 _loop = None
 
 
 def loop():
-    """The compiled loop, or None without numba. Compiled (or read from numba's cache) on the
+    """The compiled loop (a batch function and a one-row function), or None without numba. Compiled (or read from numba's cache) on the
     first call, so ``import fuzzyc`` never imports numba."""
     global _loop  # a cache of an immutable function, not state: every caller gets the same one
     if _loop is None:
@@ -175,5 +180,5 @@ def loop():
         except ImportError:
             _loop = False
         else:
-            _loop = fused_loop.evaluate
+            _loop = (fused_loop.evaluate, fused_loop.evaluate_row)
     return _loop or None

@@ -53,11 +53,11 @@ def _z(x, a, b):
 
 
 @_jit
-def membership(shape, p, x):
-    """Degree of shape ``shape`` (``fused.SHAPES`` index) with parameters ``p`` at ``x``, as
-    ``membership_numpy`` computes it."""
+def membership(shape, p, o, x):
+    """Degree of shape ``shape`` (``fused.SHAPES`` index) with parameters ``p[o:o + 4]`` at ``x``,
+    as ``membership_numpy`` computes it (an offset, not a slice: a slice is an array object)."""
     if shape == 0:  # triangle
-        a, b, c = p[0], p[1], p[2]
+        a, b, c = p[o + 0], p[o + 1], p[o + 2]
         if a < b < c:
             return max(min((x - a) / (b - a), (c - x) / (c - b)), 0.0)
         if x == b:
@@ -68,7 +68,7 @@ def membership(shape, p, x):
             return (x - a) / (b - a)
         return 0.0
     if shape == 1:  # trapezoid
-        a, b, c, d = p[0], p[1], p[2], p[3]
+        a, b, c, d = p[o + 0], p[o + 1], p[o + 2], p[o + 3]
         y1 = 1.0 if x >= b else 0.0
         if a != b and a <= x < b:
             y1 = (x - a) / (b - a)
@@ -77,27 +77,27 @@ def membership(shape, p, x):
             y2 = (d - x) / (d - c)
         return min(y1, y2)
     if shape == 2:  # gaussian
-        return math.exp(-((x - p[1]) ** 2) / (2 * p[0] ** 2))
+        return math.exp(-((x - p[o + 1]) ** 2) / (2 * p[o + 0] ** 2))
     if shape == 3:  # gaussian2
-        y1 = math.exp(-((min(x, p[1]) - p[1]) ** 2) / (2 * p[0] ** 2)) if x <= p[1] else 1.0
-        y2 = math.exp(-((max(x, p[3]) - p[3]) ** 2) / (2 * p[2] ** 2)) if x >= p[3] else 1.0
+        y1 = math.exp(-((min(x, p[o + 1]) - p[o + 1]) ** 2) / (2 * p[o + 0] ** 2)) if x <= p[o + 1] else 1.0
+        y2 = math.exp(-((max(x, p[o + 3]) - p[o + 3]) ** 2) / (2 * p[o + 2] ** 2)) if x >= p[o + 3] else 1.0
         return y1 * y2
     if shape == 4:  # bell
-        tmp = ((x - p[2]) / p[0]) ** 2
-        return 1.0 / (1.0 + tmp ** p[1])
+        tmp = ((x - p[o + 2]) / p[o + 0]) ** 2
+        return 1.0 / (1.0 + tmp ** p[o + 1])
     if shape == 5:
-        return _sigmoid(x, p[0], p[1])
+        return _sigmoid(x, p[o + 0], p[o + 1])
     if shape == 6:
-        return abs(_sigmoid(x, p[0], p[1]) - _sigmoid(x, p[2], p[3]))
+        return abs(_sigmoid(x, p[o + 0], p[o + 1]) - _sigmoid(x, p[o + 2], p[o + 3]))
     if shape == 7:
-        return _sigmoid(x, p[0], p[1]) * _sigmoid(x, p[2], p[3])
+        return _sigmoid(x, p[o + 0], p[o + 1]) * _sigmoid(x, p[o + 2], p[o + 3])
     if shape == 8:
-        return _s(x, p[0], p[1])
+        return _s(x, p[o + 0], p[o + 1])
     if shape == 9:
-        return _z(x, p[0], p[1])
+        return _z(x, p[o + 0], p[o + 1])
     if shape == 10:
-        return _s(x, p[0], p[1]) * _z(x, p[2], p[3])
-    return 1.0 if x == p[0] else 0.0  # singleton
+        return _s(x, p[o + 0], p[o + 1]) * _z(x, p[o + 2], p[o + 3])
+    return 1.0 if x == p[o + 0] else 0.0  # singleton
 
 
 @_jit
@@ -155,7 +155,7 @@ def _memberships(shape, params, j, x, k, mu, n):
         return
     p = params[j]
     for r in range(n):
-        mu[j, r] = membership(shape, p, x[k, r])
+        mu[j, r] = membership(shape, p, 0, x[k, r])
 
 
 @_jit
@@ -319,4 +319,88 @@ def evaluate(X, OUT, ints, floats, scratch):
                     for i in range(S):
                         one[i] = agg[i, r]
                     OUT[o, start + r] = _defuzzify(defuzz, one, grid[o], no_fire[o])
+    return -1
+
+
+@_jit
+def evaluate_row(values, ints, floats, work, out):
+    """One row, the values a tuple of floats, into ``out`` [n_outputs]: the arithmetic of
+    ``evaluate`` for one row, with every table read at its offset (no slices, so no array
+    objects: the simulator calls this once per step for one robot). ``work`` has at least
+    ``fused.row_work_size`` doubles. Returns -1, or 0 if a value is NaN."""
+    n_in, R, A, M, U, E, S, D, n_out = ints[0], ints[1], ints[2], ints[3], ints[4], ints[5], ints[6], ints[7], ints[8]
+    i_row_input, i_row_shape, i_atom_row, i_atom_neg = ints[9], ints[10], ints[11], ints[12]
+    i_op, i_a, i_b, i_codes = ints[13], ints[14], ints[15], ints[16]
+    i_out_units, i_members, i_root, i_cover = ints[17], ints[18], ints[19], ints[20]
+    f_params, f_power, f_weight, f_cover, f_grid, f_no_fire = ints[21], ints[22], ints[23], ints[24], ints[25], ints[26]
+    and_prod, or_probor, impl_prod = ints[i_codes], ints[i_codes + 1], ints[i_codes + 2]
+    agg_kind, combine_add, defuzz = ints[i_codes + 3], ints[i_codes + 4], ints[i_codes + 5]
+    xs, mu = 0, n_in  # offsets into work
+    W, strength = mu + R, mu + R + A + M
+    agg = strength + U + 1
+    for k in range(n_in):
+        v = values[k]
+        if v != v:
+            return 0
+        work[xs + k] = min(max(v, floats[k]), floats[n_in + k])
+    for j in range(R):
+        work[mu + j] = membership(ints[i_row_shape + j], floats, f_params + 4 * j, work[xs + ints[i_row_input + j]])
+    for a in range(A):
+        v = work[mu + ints[i_atom_row + a]]
+        power = floats[f_power + a]
+        if power != 1.0:
+            v = v ** power
+        work[W + a] = 1.0 - v if ints[i_atom_neg + a] else v
+    for m in range(M):
+        op, p = ints[i_op + m], work[W + ints[i_a + m]]
+        if op == 2:
+            work[W + A + m] = 1.0 - p
+            continue
+        q = work[W + ints[i_b + m]]
+        if op == 0:
+            work[W + A + m] = p * q if and_prod else min(p, q)
+        elif op == 1 and or_probor:
+            work[W + A + m] = (p + q) - p * q
+        else:
+            work[W + A + m] = max(p, q)
+    for u in range(U):
+        s = 0.0
+        for e in range(ints[i_members + u], ints[i_members + u + 1]):
+            v = floats[f_weight + e] * work[W + ints[i_root + e]]
+            if e == ints[i_members + u]:
+                s = v
+            elif combine_add:
+                s = s + v
+            else:
+                s = max(s, v)
+        work[strength + u] = s
+    work[strength + U] = 0.0
+    for o in range(n_out):
+        num = 0.0
+        den = 0.0
+        for i in range(S):
+            at = (o * S + i) * D
+            t = 0.0
+            for d in range(D):
+                s = work[strength + ints[i_cover + at + d]]
+                mud = floats[f_cover + at + d]
+                v = s * mud if impl_prod else min(s, mud)
+                if d == 0:
+                    t = v
+                elif agg_kind == 0:
+                    t = max(t, v)
+                elif agg_kind == 1:
+                    t = t + v
+                else:
+                    t = (t + v) - t * v
+            if defuzz == 0:
+                num += floats[f_grid + o * S + i] * t
+                den += t
+            else:
+                work[agg + i] = t
+        no_fire = floats[f_no_fire + o]
+        if defuzz == 0:
+            out[o] = num / den if den > 0.0 else no_fire
+        else:
+            out[o] = _defuzzify(defuzz, work[agg:agg + S], floats[f_grid + o * S:f_grid + (o + 1) * S], no_fire)
     return -1

@@ -84,13 +84,16 @@ class Kernel:
         # with the clip bounds (policies clip/matlab: it clips) or with none (others: _prepare)
         self.jit = fused is not None
         self._fused = None
+        self._has_row = self._evaluate_one is not None
         if fused is not None:
-            from fuzzyc.compiler.fused import pack, scratch_size
+            from fuzzyc.compiler.fused import pack, row_work_size, scratch_size
 
-            fn, tables = fused
+            (fn, self._fused_row), tables = fused
+            self._row_work = row_work_size(tables, n)
             clips = not (self._error_inputs or self._nan_inputs)
             lo, hi = (self._clip_lo[:, 0], self._clip_hi[:, 0]) if clips else (np.full(n, -np.inf), np.full(n, np.inf))
             self._fused = (fn, *pack(tables, lo, hi), scratch_size(tables, n), clips)
+            self._has_row = self._has_row or clips
 
     def __repr__(self) -> str:
         ins = ", ".join(i.name for i in self.inputs)
@@ -169,14 +172,14 @@ class Kernel:
     # --- calling ---
 
     def __call__(self, *args, **signals):
-        if self._evaluate_one is not None and not args and len(signals) == self._n:
+        if self._has_row and not args and len(signals) == self._n:
             fast = self._call_one(signals)
             if fast is not None:
                 return fast
         X, shape = self._bind(args, signals)
         B = X.shape[1]
-        if self._evaluate_one is not None and B == 1 and not shape == ():
-            fast = self._row_one([float(v) for v in X[:, 0]])
+        if self._has_row and B == 1 and not shape == ():
+            fast = self._row_fast(tuple(X[:, 0].tolist()))
             if fast is not None:
                 out = np.array(fast)
                 return out if self._n_out == 1 else out.reshape(1, -1)
@@ -239,12 +242,40 @@ class Kernel:
         """
         if len(values) != self._n:
             raise TypeError(f"row() takes {self._n} values ({', '.join(self._names)}), got {len(values)}")
-        if self._evaluate_one is not None:
-            out = self._row_one(values)
+        if self._has_row:
+            out = self._row_fast(values)
             if out is not None:
                 return out
         y = self(np.array([values], dtype=float))
         return tuple(float(v) for v in np.reshape(y, -1))
+
+    def _row_fast(self, values):
+        """One row without numpy's array machinery: the fused loop's one-row function, else the
+        generated Python scalar function; None where neither applies (then the array path)."""
+        if self._fused is not None and self._fused[4]:
+            return self._row_fused(values)
+        return self._row_one(values) if self._evaluate_one is not None else None
+
+    def _row_fused(self, values):
+        """One row through the fused loop's one-row function; None to take the array path
+        (NaN, or values that are not all floats: ints would make numba compile another
+        specialisation, so they go the slow way once converted)."""
+        bufs = getattr(self._local, "row", None)
+        if bufs is None:
+            bufs = self._local.row = (np.empty(self._row_work), np.empty(self._n_out))
+        work, out = bufs
+        if type(values) is not tuple:
+            values = tuple(values)  # a list would reach numba as a reflected list
+        for v in values:
+            if type(v) is not float:
+                try:
+                    values = tuple(float(v) for v in values)
+                except (TypeError, ValueError):
+                    return None
+                break
+        if self._fused_row(values, self._fused[1], self._fused[2], work, out) >= 0:
+            return None
+        return tuple(out.tolist())
 
     def _row_one(self, values):
         """One row on floats with the policies applied in Python; None to take the array path."""
@@ -265,13 +296,13 @@ class Kernel:
 
     def _call_one(self, signals):
         try:
-            values = [float(signals[n]) for n in self._names]
+            values = tuple(float(signals[n]) for n in self._names)
         except (KeyError, TypeError, ValueError):
             return None
         for n in self._names:
             if np.ndim(signals[n]) != 0:
                 return None
-        out = self._row_one(values)
+        out = self._row_fast(values)
         if out is None:
             return None
         return np.float64(out[0]) if self._n_out == 1 else np.array(out)
