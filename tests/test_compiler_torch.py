@@ -37,11 +37,11 @@ def test_generated_torch_equals_numpy_matlab_mode(rb, seed):
 
 
 @SETTINGS
-@given(rulebooks(smooth_out=False, defuzzifiers=("centroid",)), st.integers(0, 1000))
+@given(rulebooks(), st.integers(0, 1000))
 def test_generated_torch_equals_numpy_exact_mode(rb, seed):
-    if rb.operators.aggregation == "probor":
-        rb = rb.model_copy(update={"operators": rb.operators.model_copy(update={"aggregation": "max"})})
-    X = _points(rb, 6, seed)[5:]
+    # every shape, operator and defuzzifier: closed form on polylines, numpy's adaptive mesh
+    # (integrated in torch) on smooth sets
+    X = _points(rb, 6, seed)
     ours = fuzzyc.compile(rb, defuzz="exact")(X)
     theirs = fuzzyc.compile(rb, backend="torch", defuzz="exact")(torch.tensor(X)).detach().numpy()
     span = rb.outputs[0].range[1] - rb.outputs[0].range[0]
@@ -68,8 +68,9 @@ def _smooth_rulebook():
     )
 
 
-def test_gradcheck_inputs_and_membership_parameters():
-    k = fuzzyc.compile(_smooth_rulebook(), backend="torch")
+@pytest.mark.parametrize("mode", ["matlab", "exact"])
+def test_gradcheck_inputs_and_membership_parameters(mode):
+    k = fuzzyc.compile(_smooth_rulebook(), backend="torch", defuzz=mode)
     X = torch.tensor([[-0.3, 0.5], [0.4, 1.2], [0.9, 1.9]], dtype=torch.float64, requires_grad=True)
     assert torch.autograd.gradcheck(lambda X: k(X), (X,), eps=1e-6, atol=1e-6)
     keys = list(k.membership)

@@ -244,8 +244,10 @@ def _max_set(a, b, f0, f1, method):
     return np.nanmin(np.where(key == best[:, None], cand, np.nan), axis=1)
 
 
-def _smooth(S, t: ExactTables, out):
-    """Adaptive Simpson over a mesh shared by the chunk's rows."""
+def adaptive(S, t: ExactTables):
+    """Adaptive Simpson over a mesh shared by the chunk's rows: (area [B], first moment about the
+    range's centre [B], the accepted intervals (a, b), the mesh's points and values). The torch
+    backend integrates on the same intervals, so the two agree to rounding."""
     B = S.shape[1]
     lo, hi = t.lo, t.hi
     c = (lo + hi) / 2
@@ -256,13 +258,13 @@ def _smooth(S, t: ExactTables, out):
         ps = [float(v) for v in shape.params()]
         marks.update(ps)
         if shape.type in ("gaussian", "bell"):
-            c, w = (ps[1], ps[0]) if shape.type == "gaussian" else (ps[2], ps[0])
-            marks.update(c + k * abs(w) for k in (-6, -3, -1, 1, 3, 6))
+            centre, w = (ps[1], ps[0]) if shape.type == "gaussian" else (ps[2], ps[0])
+            marks.update(centre + k * abs(w) for k in (-6, -3, -1, 1, 3, 6))
     edges = np.unique(np.concatenate([np.linspace(lo, hi, 129), [m for m in marks if lo <= m <= hi]]))
     a, b = edges[:-1], edges[1:]
     area = np.zeros(B)
     moment = np.zeros(B)
-    mesh_x, mesh_f = [], []
+    mesh_x, mesh_f, done_a, done_b = [], [], [], []
     for depth in range(MAX_DEPTH + 1):
         m = (a + b) / 2
         pts = np.concatenate([a, (a + m) / 2, m, (m + b) / 2, b])
@@ -279,6 +281,8 @@ def _smooth(S, t: ExactTables, out):
         ok = (err <= SMOOTH_TOLERANCE * h) | (depth == MAX_DEPTH)
         area += (fine[:, ok] + (fine[:, ok] - coarse[:, ok]) / 15).sum(axis=1)
         moment += (fine_m[:, ok] + (fine_m[:, ok] - coarse_m[:, ok]) / 15).sum(axis=1)
+        done_a.append(a[ok])
+        done_b.append(b[ok])
         mesh_x.append(pts.reshape(5, n)[:, ok].T.reshape(-1))
         mesh_f.append(f.reshape(B, 5, n)[:, :, ok].transpose(0, 2, 1).reshape(B, -1))
         a, b = a[~ok], b[~ok]
@@ -286,6 +290,13 @@ def _smooth(S, t: ExactTables, out):
             break
         mid = (a + b) / 2
         a, b = np.concatenate([a, mid]), np.concatenate([mid, b])
+    return area, moment, (np.concatenate(done_a), np.concatenate(done_b)), mesh_x, mesh_f
+
+
+def _smooth(S, t: ExactTables, out):
+    B = S.shape[1]
+    c = (t.lo + t.hi) / 2
+    area, moment, _, mesh_x, mesh_f = adaptive(S, t)
     fired = area > 0
     method = t.defuzzifier
     if method == "centroid":

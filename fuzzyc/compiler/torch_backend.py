@@ -4,17 +4,21 @@ Membership parameters are leaf tensors (``kernel.parameters()``, by ``(variable,
 ``kernel.membership``), so a rulebook can be tuned by gradient; inputs are differentiable too.
 Computation is stacked as in the numpy kernel: one op per membership shape (all terms of that
 shape at once), per antecedent (level, op), per output. MATLAB mode samples the output on the
-same 101-point grid; exact mode integrates the aggregated polyline between its per-row
-breakpoints with 2-point Gauss-Legendre (exact for a linear piece), for piecewise-linear output
-terms. torch is imported only here, and set to one intra-op thread (see SPEC section 5).
+same 101-point grid. Exact mode, as the numpy kernel: piecewise-linear sets between their per-row
+breakpoints (Gauss-Legendre, exact: closed-form centroid, bisector and maximising plateaus), other
+sets by Boole's rule on numpy's adaptive mesh (``torch_exact``). torch is imported only here, and
+set to one intra-op thread (see SPEC section 5).
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import torch
 
 from fuzzyc.compiler import defuzzify as dz
+from fuzzyc.compiler import exact_rows, torch_exact
 from fuzzyc.compiler.kernel import InputError, KernelInput, KernelOutput
 from fuzzyc.compiler.plan import ExpressionOutputPlan, FuzzyOutputPlan, Plan
 
@@ -176,11 +180,9 @@ class TorchKernel:
             params = [param(out.name, out.terms[t].name, s) for t, s in zip(units.term, shapes)]
             grid = torch.tensor(dz.matlab_grid(out.lo, out.hi, plan.samples), dtype=self.dtype)
             self._outs[out.index] = (units, shapes, params, grid)
-            if defuzz == "exact" and plan.system == "mamdani":
-                if any(s.type not in ("triangle", "trapezoid", "points") for s in shapes):
-                    raise NotImplementedError("the torch backend's exact mode needs piecewise-linear output terms; use defuzz='matlab' or the numpy backend")
-                if plan.aggregation == "probor":
-                    raise NotImplementedError("the torch backend's exact mode supports max and sum aggregation")
+        # exact mode: numpy's tables say which sets are piecewise linear (closed form here too)
+        # and which are integrated on numpy's adaptive mesh
+        self._exact_tables = exact_rows.tables(plan) if defuzz == "exact" else {}
 
     def parameters(self):
         return list(self.membership.values())
@@ -374,6 +376,9 @@ class TorchKernel:
         return torch.as_tensor(res, dtype=self.dtype)
 
     def _exact(self, S, shapes, params, out):
+        t = self._exact_tables[out.index]
+        if t.segments is None:
+            return self._exact_mesh(S, shapes, params, out, t)
         lo, hi = out.lo, out.hi
         B = S.shape[0]
         segs = []  # (unit, x0, y0, x1, y1) as tensors
@@ -412,18 +417,67 @@ class TorchKernel:
         P = torch.sort(torch.cat([c if c.ndim == 2 else c[:, None] for c in cand], dim=1).clamp(lo, hi), dim=1).values
         a, b = P[:, :-1], P[:, 1:]
         h = b - a
+        c = (lo + hi) / 2
+        no_fire = torch.full((B,), out.no_fire, dtype=self.dtype)
+        if self.plan.aggregation == "probor":
+            # between breakpoints a polynomial of degree n_units: Gauss-Legendre, exact
+            nodes, weights = np.polynomial.legendre.leggauss((len(shapes) + 3) // 2)
+            nodes, weights = torch.tensor((nodes + 1) / 2, dtype=self.dtype), torch.tensor(weights / 2, dtype=self.dtype)
+            Y = a[:, :, None] + h[:, :, None] * nodes  # [B, K, n]
+            K, n = Y.shape[1], Y.shape[2]
+            mu = self._aggregate(S, self._unit_mu(shapes, params, Y.reshape(B, K * n))).reshape(B, K, n)
+            area = (h * (mu @ weights)).sum(dim=1)
+            moment = (h * ((mu * (Y - c)) @ weights)).sum(dim=1)
+            value = c + moment / torch.where(area > 0, area, torch.ones_like(area))
+            return torch.where(area > 0, value, no_fire)
         G = torch.cat([a + GL[0] * h, a + GL[1] * h], dim=1)  # [B, 2K]
         M = self._unit_mu(shapes, params, G)  # [B, U, 2K]
         mu = self._aggregate(S, M)
         K = a.shape[1]
         f1, f2 = mu[:, :K], mu[:, K:]
-        area = (h * (f1 + f2) / 2).sum(dim=1)
-        c = (lo + hi) / 2
-        moment = (h * ((G[:, :K] - c) * f1 + (G[:, K:] - c) * f2) / 2).sum(dim=1)
-        if self.plan.defuzzifier != "centroid":
-            raise NotImplementedError("the torch backend's exact mode computes centroids; use the numpy backend for bisector/mom/som/lom")
-        value = c + moment / torch.where(area > 0, area, torch.ones_like(area))
-        return torch.where(area > 0, value, torch.full_like(value, out.no_fire))
+        method = self.plan.defuzzifier
+        if method == "centroid":
+            area = (h * (f1 + f2) / 2).sum(dim=1)
+            moment = (h * ((G[:, :K] - c) * f1 + (G[:, K:] - c) * f2) / 2).sum(dim=1)
+            value = c + moment / torch.where(area > 0, area, torch.ones_like(area))
+            return torch.where(area > 0, value, no_fire)
+        # the line through the two Gauss points, at the interval ends (as exact_rows._pieces)
+        d = (f2 - f1) / (GL[1] - GL[0])
+        e0, e1 = f1 - GL[0] * d, f1 + (1 - GL[0]) * d
+        pieces = h * (e0 + e1) / 2
+        total = pieces.sum(dim=1)
+        if method == "bisector":
+            return torch.where(total > 0, torch_exact.bisector(a, h, e0, e1, pieces, total), no_fire)
+        fired = torch.maximum(e0, e1).amax(dim=1) > 0
+        return torch.where(fired, torch_exact.max_set(a, b, e0, e1, method), no_fire)
+
+    def _exact_mesh(self, S, shapes, params, out, t):
+        """Smooth terms (or probor with a defuzzifier other than the centroid): Boole's rule on
+        the mesh numpy's adaptive Simpson settles on for these rows and parameters."""
+        current = []
+        for s, prm in zip(shapes, params):
+            values = [float(v) for v in prm.detach().tolist()]
+            current.append(s if values == [float(v) for v in s.params()] else s.from_params(values))
+        mesh_tables = dataclasses.replace(t, shapes=tuple(current))
+        _, _, (a, b), _, _ = exact_rows.adaptive(S.detach().cpu().numpy().T.astype(float), mesh_tables)
+        a, b = torch.tensor(a, dtype=self.dtype), torch.tensor(b, dtype=self.dtype)
+        m = (a + b) / 2
+        pts = torch.stack([a, (a + m) / 2, m, (m + b) / 2, b])  # [5, K]
+        B = S.shape[0]
+        mu = self._aggregate(S, self._unit_mu(shapes, params, pts.reshape(-1))[None]).reshape(B, 5, -1)
+        c = (out.lo + out.hi) / 2
+        w = torch.tensor(torch_exact.BOOLE, dtype=self.dtype)[:, None] * (b - a)[None, :]  # [5, K]
+        area = (mu * w).sum(dim=(1, 2))
+        no_fire = torch.full((B,), out.no_fire, dtype=self.dtype)
+        method = self.plan.defuzzifier
+        if method == "centroid":
+            moment = (mu * (w * (pts - c))).sum(dim=(1, 2))
+            value = c + moment / torch.where(area > 0, area, torch.ones_like(area))
+            return torch.where(area > 0, value, no_fire)
+        xs = pts.T.reshape(-1)  # numpy's order: each interval's five points, then sorted
+        order = torch.as_tensor(np.argsort(xs.numpy(), kind="stable"))
+        value, fired = torch_exact.mesh_defuzzify(xs[order], mu.permute(0, 2, 1).reshape(B, -1)[:, order], method)
+        return torch.where(fired, value, no_fire)
 
 
 def _expr(e, env):
