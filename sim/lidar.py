@@ -281,7 +281,7 @@ class Lidar:
         if jit is not False:
             try:
                 from sim import lidar_jit
-            except ImportError:
+            except (ImportError, RuntimeError):  # no numba, or numba without a writable cache location
                 if jit:
                     raise
             else:

@@ -177,7 +177,7 @@ def loop():
     if _loop is None:
         try:
             from fuzzyc.compiler import fused_loop
-        except ImportError:
+        except (ImportError, RuntimeError):  # no numba, or numba without a writable cache location
             _loop = False
         else:
             _loop = (fused_loop.evaluate, fused_loop.evaluate_row)
