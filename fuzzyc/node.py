@@ -35,7 +35,8 @@ class Node(BaseModel):
     span: Span | None = Field(default=None, exclude=True, repr=False)
 
     def _value(self) -> tuple[Any, ...]:
-        return tuple(getattr(self, name) for name in type(self).model_fields if name != "span")
+        # spans (``span`` and any other field excluded from dumps) are not part of the value
+        return tuple(getattr(self, name) for name, f in type(self).model_fields.items() if not f.exclude)
 
     def __eq__(self, other: object) -> bool:
         if type(self) is not type(other):

@@ -301,13 +301,14 @@ class ToModel(Transformer):
         return ru.Consequent(variable=str(children[0]), term=str(children[1]), span=self._span(meta))
 
     def weight(self, meta, children):
-        return ("weight", children[0])
+        return ("weight", children[0], self._span(meta))
 
     def rule(self, meta, children):
         antecedent, *rest = children
         consequents = tuple(c for c in rest if isinstance(c, ru.Consequent))
-        weight = next((c[1] for c in rest if isinstance(c, tuple)), 1.0)
-        return ru.Rule(antecedent=antecedent, consequents=consequents, weight=weight, span=self._span(meta))
+        _, weight, weight_span = next((c for c in rest if isinstance(c, tuple)), (None, 1.0, None))
+        return ru.Rule(antecedent=antecedent, consequents=consequents, weight=weight, weight_span=weight_span,
+                       span=self._span(meta))
 
     def rule_line(self, meta, children):
         return children[0]
@@ -337,14 +338,14 @@ class ToModel(Transformer):
 
     def table(self, meta, children):
         output, *rest = children
-        weight = next((c[1] for c in rest if isinstance(c, tuple) and c[0] == "weight"), 1.0)
+        _, weight, weight_span = next((c for c in rest if isinstance(c, tuple) and c[0] == "weight"), (None, 1.0, None))
         header = next(c[1] for c in rest if isinstance(c, tuple) and c[0] == "header")
         names = [t for t in rest if isinstance(t, Token)]
         *rows, column = names
         entries = tuple(c for c in rest if isinstance(c, ru.TableRow))
         return ru.RuleTable(
             output=self._ref(output), rows=tuple(self._ref(t) for t in rows), column=self._ref(column),
-            header=header, entries=entries, weight=weight, span=self._span(meta),
+            header=header, entries=entries, weight=weight, weight_span=weight_span, span=self._span(meta),
         )
 
     # ---- expressions -----------------------------------------------------------------

@@ -269,7 +269,8 @@ class YamlReader:
         if any(p is None for p in parts):
             return None
         return ru.RuleTable(output=output, rows=tuple(row_refs), column=column, header=tuple(header),
-                            entries=tuple(entries), weight=weight, span=self.span(node))
+                            entries=tuple(entries), weight=weight, span=self.span(node),
+                            weight_span=self.span(fields["weight"]) if "weight" in fields else None)
 
     def rules(self, node):
         out = []

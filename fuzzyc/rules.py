@@ -6,7 +6,7 @@ from typing import Annotated, Literal, Union
 
 from pydantic import Field
 
-from fuzzyc.node import Node
+from fuzzyc.node import Node, Span
 
 HEDGES: dict[str, float] = {"very": 2.0, "somewhat": 0.5, "extremely": 3.0}
 """Hedge -> the power it raises a membership degree to (Zadeh's concentration/dilation)."""
@@ -57,6 +57,8 @@ class Rule(Node):
     antecedent: Antecedent
     consequents: tuple[Consequent, ...]
     weight: float = 1.0
+    weight_span: Span | None = Field(default=None, exclude=True, repr=False)
+    """Where the weight's number was written (diagnostics point at it), if it was."""
 
 
 class Ref(Node):
@@ -91,6 +93,7 @@ class RuleTable(Node):
     header: tuple[Ref, ...]
     entries: tuple[TableRow, ...]
     weight: float = 1.0
+    weight_span: Span | None = Field(default=None, exclude=True, repr=False)
 
 
 RuleBlock = Annotated[Union[Rule, RuleTable], Field(discriminator="kind")]

@@ -42,7 +42,8 @@ FZ_CASES = [
     ("wrong-role", rb(rules=BASE_RULES + "if r is low then r is high\n"), 10, 4),
     ("duplicate-rule", rb(rules=BASE_RULES + "if d is near then r is low\n"), 10, 1),
     ("conflicting-rules", rb(rules=BASE_RULES + "if d is near then r is high\n"), 10, 1),
-    ("weight-range", rb(rules=BASE_RULES.replace("r is high", "r is high weight 1.5")), 9, 1),
+    ("weight-range", rb(rules=BASE_RULES.replace("r is high", "r is high weight 1.5")), 9, 28),  # at the weight
+    ("weight-range", rb(rules=BASE_RULES.replace("r is high", "r is high (2)")), 9, 28),
     ("table-header", rb(rules="table r\n    rows d\n    columns d\n        | near far\n    near | low high\n"), 10, 13),
     ("table-shape", rb(inputs=BASE_IN + "input e [0, 1]\n    lo: triangle(0, 0, 1)\n    hi: triangle(0, 1, 1)\n",
                        rules="table r\n    rows d\n    columns e\n           | lo   hi\n    near   | low  high\n    far    | low\n"), 16, 14),
@@ -88,6 +89,7 @@ YAML_CASES = [
     ("duplicate-name", Y.replace("      far: {", "      near: {triangle: [0, 0, 5]}\n      far: {"), 7, 7),
     ("bad-structure", Y.replace("rules:\n", "rules:\n  - [1, 2]\n"), 15, 5),
     ("unknown-setting", "system: mamdan\n" + Y, 1, 9),
+    ("weight-range", Y.replace('"if d is far then r is high"', '"if d is far then r is high weight 3"'), 16, 33),
 ]
 
 

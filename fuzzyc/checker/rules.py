@@ -63,20 +63,32 @@ def condition_key(antecedent) -> tuple:
     return (antecedent_text(antecedent),)
 
 
+def _weight_at(block, fallback: int):
+    """(span, caret length) of a rule's or table's weight: the weight itself where the reader
+    recorded it, else the block's first word."""
+    at = block.weight_span
+    if at is None:
+        return block.span, fallback
+    same_line = at.end_column is not None and at.end_line in (None, at.line)
+    return at, max(1, at.end_column - at.column) if same_line else fallback
+
+
 def check(rulebook: Rulebook):
     used: set[tuple[str, str]] = set()
     written_rules = [block for block in rulebook.rules if not isinstance(block, RuleTable)]
     for rule in written_rules:
         if not 0.0 <= rule.weight <= 1.0:
-            yield error("weight-range", f"rule weight {number(rule.weight)} is outside [0, 1]", rule.span,
-                        "a weight scales the rule's firing strength: use a number from 0 to 1", 2)
+            span, length = _weight_at(rule, 2)
+            yield error("weight-range", f"rule weight {number(rule.weight)} is outside [0, 1]", span,
+                        "a weight scales the rule's firing strength: use a number from 0 to 1", length)
         for atom in leaves(rule.antecedent):
             yield from resolve(rulebook, atom.variable, atom.term, atom.span, "input")
         for consequent in rule.consequents:
             yield from resolve(rulebook, consequent.variable, consequent.term, consequent.span, "output")
     for table in rulebook.rules:
         if isinstance(table, RuleTable) and not 0.0 <= table.weight <= 1.0:
-            yield error("weight-range", f"table weight {number(table.weight)} is outside [0, 1]", table.span, None, 5)
+            span, length = _weight_at(table, 5)
+            yield error("weight-range", f"table weight {number(table.weight)} is outside [0, 1]", span, None, length)
 
     # Duplicates and conflicts, over all rules including those tables stand for.
     by_condition: dict[tuple, list] = {}
