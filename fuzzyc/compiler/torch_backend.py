@@ -335,12 +335,22 @@ class TorchKernel:
         return torch.where(den != 0, value, torch.full_like(value, out.no_fire))
 
     def _unit_mu(self, shapes, params, Y):
-        """Each unit's membership at points Y [..., P] -> [..., units, P] (one op per unit)."""
-        vals = []
-        for s, prm in zip(shapes, params):
-            flat = Y.reshape(-1, 1)
-            vals.append(SHAPES[s.type](flat, prm[None, :]).reshape(Y.shape))
-        return torch.stack(vals, dim=-2)
+        """Each unit's membership at points Y [..., P] -> [..., units, P]: one call per shape
+        type, all of that type's units at once (each call is a dozen tensor ops)."""
+        flat = Y.reshape(-1, 1)
+        vals = [None] * len(shapes)
+        groups: dict[str, list[int]] = {}
+        for u, s in enumerate(shapes):
+            groups.setdefault(s.type, []).append(u)
+        for shape_type, units in groups.items():
+            if shape_type == "points":  # a variable number of parameters: one by one
+                for u in units:
+                    vals[u] = SHAPES[shape_type](flat, params[u][None, :])[:, 0]
+                continue
+            both = SHAPES[shape_type](flat.expand(-1, len(units)), torch.stack([params[u] for u in units]))
+            for k, u in enumerate(units):
+                vals[u] = both[:, k]
+        return torch.stack([v.reshape(Y.shape) for v in vals], dim=-2)
 
     def _aggregate(self, S, M):
         """S [B, U], M [B or 1, U, P] -> aggregated set [B, P]."""
@@ -393,27 +403,38 @@ class TorchKernel:
                 segs.append((u, x0, y0, x1, y1))
         cand = [torch.cat(points).clamp(lo, hi).expand(B, -1)]
         levels = S  # [B, U]
-        for i, (u, x0, y0, x1, y1) in enumerate(segs):
-            dy = y1 - y0
+        # all segments at once (one op per step, not one per segment or pair)
+        unit = torch.tensor([sg[0] for sg in segs])
+        x0, y0, x1, y1 = (torch.stack([sg[k] for sg in segs]) for k in range(1, 5))
+        dy = y1 - y0
+        xlo, xhi = torch.minimum(x0, x1), torch.maximum(x0, x1)
+        if self.plan.implication == "min":
+            # where each segment meets a clip level: every unit's (max) or its own (sum, probor)
             inv = (x1 - x0) / _safe(dy)
-            # where this segment meets a clip level (min) or another scaled segment (prod, max)
-            if self.plan.implication == "min":
-                lv = levels if self.plan.aggregation == "max" else levels[:, u:u + 1]
-                y = x0 + (lv - y0) * inv
-                ok = (dy != 0) & (y > torch.minimum(x0, x1)) & (y < torch.maximum(x0, x1))
-                cand.append(torch.where(ok, y, torch.full_like(y, lo)))
-            if self.plan.aggregation == "max":
-                for (v, u0, w0, u1, w1) in segs[i + 1:]:
-                    if v == u:
-                        continue
-                    ka, kb = dy / _safe(x1 - x0), (w1 - w0) / _safe(u1 - u0)
-                    ca, cb = y0 - ka * x0, w0 - kb * u0
-                    sa = levels[:, u] if self.plan.implication == "prod" else torch.ones(B, dtype=self.dtype)
-                    sb = levels[:, v] if self.plan.implication == "prod" else torch.ones(B, dtype=self.dtype)
-                    den = sa * ka - sb * kb
-                    y = (sb * cb - sa * ca) / _safe(den)
-                    ok = (den != 0) & (y > torch.maximum(torch.minimum(x0, x1), torch.minimum(u0, u1))) & (y < torch.minimum(torch.maximum(x0, x1), torch.maximum(u0, u1)))
-                    cand.append(torch.where(ok, y, torch.full_like(y, lo))[:, None])
+            lv = levels[:, None, :] if self.plan.aggregation == "max" else levels[:, unit][:, :, None]
+            y = x0[None, :, None] + (lv - y0[None, :, None]) * inv[None, :, None]  # [B, n_seg, U or 1]
+            ok = (dy != 0)[None, :, None] & (y > xlo[None, :, None]) & (y < xhi[None, :, None])
+            cand.append(torch.where(ok, y, torch.full_like(y, lo)).reshape(B, -1))
+        if self.plan.aggregation == "max":
+            # where two units' (scaled) segments cross
+            ia, ib = torch.triu_indices(len(segs), len(segs), 1)
+            keep = unit[ia] != unit[ib]
+            ia, ib = ia[keep], ib[keep]
+            if len(ia):
+                k = dy / _safe(x1 - x0)
+                ka, kb = k[ia], k[ib]
+                ca, cb = y0[ia] - ka * x0[ia], y0[ib] - kb * x0[ib]
+                if self.plan.implication == "prod":
+                    sa, sb = levels[:, unit[ia]], levels[:, unit[ib]]
+                else:  # unscaled segments: the crossings are the same for every row
+                    sa = sb = torch.ones((1, len(ia)), dtype=self.dtype)
+                den = sa * ka - sb * kb
+                y = (sb * cb - sa * ca) / _safe(den)
+                ok = (den != 0) & (y > torch.maximum(xlo[ia], xlo[ib])) & (y < torch.minimum(xhi[ia], xhi[ib]))
+                if self.plan.implication == "prod":
+                    cand.append(torch.where(ok, y, torch.full_like(y, lo)))
+                else:  # keep only the crossings that exist: fewer breakpoints per row
+                    cand.append(y[ok][None, :].expand(B, -1))
         P = torch.sort(torch.cat([c if c.ndim == 2 else c[:, None] for c in cand], dim=1).clamp(lo, hi), dim=1).values
         a, b = P[:, :-1], P[:, 1:]
         h = b - a
