@@ -149,15 +149,23 @@ class OccupancyGrid:
         return out
 
     @cached_property
-    def lidar_lists(self) -> tuple[list[int], list[int]]:
-        """:attr:`lidar_frames` as Python lists for the plain-Python lidar (indexing a list is
-        several times faster than a numpy array or memoryview), the first table as run lengths
-        (next blocked cell minus the cell): mostly small ints, which CPython shares."""
-        next_blocked, clear = self.lidar_frames
+    def lidar_runs(self) -> np.ndarray:
+        """:attr:`lidar_frames`' first table as run lengths (next blocked cell minus the cell:
+        the free cells up to it), int32, the form :func:`sim.lidar.ray` reads."""
+        next_blocked, _ = self.lidar_frames
         cells = np.concatenate([np.tile(np.arange(n), m) for m, n in
                                 ((self.padded_up.shape[0], self.padded_up.shape[1]),) * 2
                                 + ((self.padded_up.shape[1], self.padded_up.shape[0]),) * 2])
-        return (next_blocked - cells).tolist(), clear.tolist()
+        runs = (next_blocked - cells).astype(np.int32)
+        runs.setflags(write=False)
+        return runs
+
+    @cached_property
+    def lidar_lists(self) -> tuple[list[int], list[int]]:
+        """:attr:`lidar_runs` and the box table as Python lists for the plain-Python lidar
+        (indexing a list is several times faster than a numpy array or memoryview; the runs are
+        mostly small ints, which CPython shares)."""
+        return self.lidar_runs.tolist(), self.lidar_frames[1].tolist()
 
     @cached_property
     def free_components(self) -> np.ndarray:

@@ -182,84 +182,85 @@ def _walk(grid: OccupancyGrid, pos: np.ndarray, d: np.ndarray, t_max: float, chu
         chunk = LATER
 
 
-def _walk_few(runs, clear, rows: int, cols: int, pxs, pys, dxs, dys, t_max: float) -> list[float]:
-    """``_walk`` for a few rays (lists of positions and directions), in plain Python, with the same
-    arithmetic in the same order (so the same floats). ``runs`` (the next blocked cell minus
-    the cell: free cells up to it) and ``clear`` (the box table) are lists indexed like
-    :attr:`sim.grid.OccupancyGrid.lidar_frames`. Written for CPython's speed: no calls in the
-    loop, plain comparisons instead of abs()."""
+def ray(runs, clear, rows: int, cols: int, px: float, py: float, dx: float, dy: float, t_max: float) -> float:
+    """One ray's range in cells, ``_walk``'s arithmetic in the same order (so the same floats),
+    over tables ``runs`` (the next blocked cell minus the cell: free cells up to it) and
+    ``clear`` (the box table), indexed like :attr:`sim.grid.OccupancyGrid.lidar_frames`.
+
+    Plain Python that numba also compiles as it stands (``sim.lidar_jit``): lists or arrays,
+    no calls in the loop, plain comparisons instead of abs()."""
     size = rows * cols
-    t_cap = _t_cap(t_max)
-    out = []
-    for px, py, dx, dy in zip(pxs, pys, dxs, dys):
-        px = 1e-9 if px < 1e-9 else (cols - 1e-9 if px > cols - 1e-9 else px)
-        py = 1e-9 if py < 1e-9 else (rows - 1e-9 if py > rows - 1e-9 else py)
-        adx = dx if dx >= 0.0 else -dx
-        ady = dy if dy >= 0.0 else -dy
-        if adx >= ady:
-            if dx > 0:
-                u, du, line = px, adx, 0
-            else:
-                u, du, line = cols - px, adx, size
-            v, dv, adv, length = py, dy, ady, cols
+    t_cap = t_max + 2.0  # _t_cap
+    px = 1e-9 if px < 1e-9 else (cols - 1e-9 if px > cols - 1e-9 else px)
+    py = 1e-9 if py < 1e-9 else (rows - 1e-9 if py > rows - 1e-9 else py)
+    adx = dx if dx >= 0.0 else -dx
+    ady = dy if dy >= 0.0 else -dy
+    if adx >= ady:
+        if dx > 0:
+            u, du, line = px, adx, 0
         else:
-            if dy > 0:
-                u, du, line = py, ady, 2 * size
-            else:
-                u, du, line = rows - py, ady, 3 * size
-            v, dv, adv, length = px, dx, adx, rows
-        fv = int(v)  # v > 0: int() is floor
-        dt = 1.0 / (adv if adv > _TINY else _TINY)
-        frac = v - fv
-        if dv > 0:
-            t1 = (1.0 - frac) * dt
-            lstep = length
-            ahead = line
+            u, du, line = cols - px, adx, size
+        v, dv, adv, length = py, dy, ady, cols
+    else:
+        if dy > 0:
+            u, du, line = py, ady, 2 * size
         else:
-            t1 = frac * dt
-            lstep = -length
-            ahead = line + size
-        if t1 > t_cap:
-            t1 = t_cap
-        if dt > t_cap:
-            dt = t_cap
-        tb = t1 - dt
-        inv = 1.0 / (dt * du)
-        line += fv * length
-        c = int(u)
-        t_in = 0.0
-        j = 0
-        while True:
-            cl = clear[line + ahead + c]
-            if cl >= 1:
-                m = int(cl * inv)
-                if m >= 1:
-                    tj = (j + m) * dt + tb
-                    cj = int(tj * du + u)
-                    if cj - c <= cl:
-                        if tj >= t_max:
-                            out.append(t_max)
-                            break
-                        j += m
-                        c = cj
-                        t_in = tj
-                        line += m * lstep
-                        continue
-            j += 1
-            t_out = j * dt + tb
-            c2 = int(t_out * du + u)
-            run = runs[line + c]
-            if run <= c2 - c:
-                t = t_in if run == 0 else (c + run - u) / du
-                out.append(t if t < t_max else t_max)
-                break
-            if t_out >= t_max:
-                out.append(t_max)
-                break
-            c = c2
-            t_in = t_out
-            line += lstep
-    return out
+            u, du, line = rows - py, ady, 3 * size
+        v, dv, adv, length = px, dx, adx, rows
+    fv = int(v)  # v > 0: int() is floor
+    dt = 1.0 / (adv if adv > _TINY else _TINY)
+    frac = v - fv
+    if dv > 0:
+        t1 = (1.0 - frac) * dt
+        lstep = length
+        ahead = line
+    else:
+        t1 = frac * dt
+        lstep = -length
+        ahead = line + size
+    if t1 > t_cap:
+        t1 = t_cap
+    if dt > t_cap:
+        dt = t_cap
+    tb = t1 - dt
+    inv = 1.0 / (dt * du)
+    line += fv * length
+    c = int(u)
+    t_in = 0.0
+    j = 0
+    while True:
+        cl = clear[line + ahead + c]
+        if cl >= 1:
+            m = int(cl * inv)
+            if m >= 1:
+                tj = (j + m) * dt + tb
+                cj = int(tj * du + u)
+                if cj - c <= cl:
+                    if tj >= t_max:
+                        return t_max
+                    j += m
+                    c = cj
+                    t_in = tj
+                    line += m * lstep
+                    continue
+        j += 1
+        t_out = j * dt + tb
+        c2 = int(t_out * du + u)
+        run = runs[line + c]
+        if run <= c2 - c:
+            t = t_in if run == 0 else (c + run - u) / du
+            return t if t < t_max else t_max
+        if t_out >= t_max:
+            return t_max
+        c = c2
+        t_in = t_out
+        line += lstep
+
+
+def _walk_few(runs, clear, rows: int, cols: int, pxs, pys, dxs, dys, t_max: float) -> list[float]:
+    """``_walk`` for a few rays (lists of positions and directions) in plain Python, where numpy's
+    per-call overhead would dominate: :func:`ray` for each."""
+    return [ray(runs, clear, rows, cols, px, py, dx, dy, t_max) for px, py, dx, dy in zip(pxs, pys, dxs, dys)]
 
 
 class Lidar:
