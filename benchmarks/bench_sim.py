@@ -41,38 +41,42 @@ def best_rate(run, work: int, rounds: int) -> float:
     return work / best
 
 
-def single_env_rates(map_spec, rulebook_paths, steps, rounds):
-    """Steps/s of one env per rulebook, best of ``rounds``, the rulebooks' rounds interleaved
-    so that a slow spell of the machine hits them alike (their difference is a few percent)."""
-    actions = np.random.default_rng(0).uniform(-1, 1, (steps, 2)).astype(np.float32)
-    envs = [gym.make("fuzzynav/Avoid-v0", map=map_spec, rulebook=str(r)) for r in rulebook_paths]
+def interleaved_best(envs, rollout, rounds):
+    """Best seconds of ``rollout(env)`` per env over ``rounds``, the envs' rounds interleaved so
+    that a slow spell of the machine hits them alike (their difference is a few percent)."""
     best = [np.inf] * len(envs)
     for _ in range(rounds):
         for k, env in enumerate(envs):
             env.reset(seed=0)
             t = time.perf_counter()
-            for a in actions:
-                _, _, term, trunc, _ = env.step(a)
-                if term or trunc:
-                    env.reset()
+            rollout(env)
             best[k] = min(best[k], time.perf_counter() - t)
-    return [steps / b for b in best]
+    return best
+
+
+def single_env_rates(map_spec, rulebook_paths, steps, rounds):
+    """Steps/s of one env (through gymnasium.make, with its wrappers) per rulebook."""
+    actions = np.random.default_rng(0).uniform(-1, 1, (steps, 2)).astype(np.float32)
+
+    def rollout(env):
+        for a in actions:
+            _, _, term, trunc, _ = env.step(a)
+            if term or trunc:
+                env.reset()
+    envs = [gym.make("fuzzynav/Avoid-v0", map=map_spec, rulebook=str(r)) for r in rulebook_paths]
+    return [steps / b for b in interleaved_best(envs, rollout, rounds)]
 
 
 def vector_env_rates(map_spec, rulebook_paths, n, steps, rounds):
-    """Robot-steps/s of the vector env per rulebook, best of ``rounds``, rounds interleaved."""
+    """Robot-steps/s of the native vector env per rulebook."""
     actions = np.random.default_rng(0).uniform(-1, 1, (steps, n, 2)).astype(np.float32)
+
+    def rollout(env):
+        for a in actions:
+            env.step(a)
     envs = [gym.make_vec("fuzzynav/Avoid-v0", num_envs=n, vectorization_mode="vector_entry_point",
                          map=map_spec, rulebook=str(r)) for r in rulebook_paths]
-    best = [np.inf] * len(envs)
-    for _ in range(rounds):
-        for k, env in enumerate(envs):
-            env.reset(seed=0)
-            t = time.perf_counter()
-            for a in actions:
-                env.step(a)
-            best[k] = min(best[k], time.perf_counter() - t)
-    return [steps * n / b for b in best]
+    return [steps * n / b for b in interleaved_best(envs, rollout, rounds)]
 
 
 def reward_call_us(rulebook, batch, rounds, calls=2000):
