@@ -39,6 +39,19 @@ class KernelInput:
 
 
 @dataclass(frozen=True)
+class _Fused:
+    """The fused loop bound to one plan: its batch and one-row functions and the packed tables."""
+
+    batch: object
+    row: object
+    ints: np.ndarray
+    floats: np.ndarray
+    scratch: int  # doubles of per-thread scratch for ``batch``
+    row_work: int  # and for ``row``
+    clips: bool  # the tables carry the inputs' clip bounds (no error/nan policy: it clips itself)
+
+
+@dataclass(frozen=True)
 class KernelOutput:
     name: str
     range: tuple[float, float] | None
@@ -88,11 +101,10 @@ class Kernel:
         if fused is not None:
             from fuzzyc.compiler.fused import pack, row_work_size, scratch_size
 
-            (fn, self._fused_row), tables = fused
-            self._row_work = row_work_size(tables, n)
+            (batch, row), tables = fused
             clips = not (self._error_inputs or self._nan_inputs)
             lo, hi = (self._clip_lo[:, 0], self._clip_hi[:, 0]) if clips else (np.full(n, -np.inf), np.full(n, np.inf))
-            self._fused = (fn, *pack(tables, lo, hi), scratch_size(tables, n), clips)
+            self._fused = _Fused(batch, row, *pack(tables, lo, hi), scratch_size(tables, n), row_work_size(tables, n), clips)
             self._has_row = self._has_row or clips
 
     def __repr__(self) -> str:
@@ -202,18 +214,18 @@ class Kernel:
         return result[0] if shape == () else result
 
     def _run_fused(self, X, OUT):
-        fn, ints, floats, size, clips = self._fused
+        f = self._fused
         scratch = getattr(self._local, "scratch", None)
         if scratch is None:
-            scratch = self._local.scratch = np.empty(size)
-        if clips:
-            bad = fn(X, OUT, ints, floats, scratch)
+            scratch = self._local.scratch = np.empty(f.scratch)
+        if f.clips:
+            bad = f.batch(X, OUT, f.ints, f.floats, scratch)
             if bad >= 0:
                 self._prepare(X)  # raises the InputError naming the input and row, as without the loop
                 raise AssertionError("the fused loop saw a NaN the policy check did not")
             return
         Xc, blank = self._prepare(X)
-        fn(Xc, OUT, ints, floats, scratch)
+        f.batch(Xc, OUT, f.ints, f.floats, scratch)
         if blank is not None and blank.any():
             OUT[:, blank] = np.nan
 
@@ -252,7 +264,7 @@ class Kernel:
     def _row_fast(self, values):
         """One row without numpy's array machinery: the fused loop's one-row function, else the
         generated Python scalar function; None where neither applies (then the array path)."""
-        if self._fused is not None and self._fused[4]:
+        if self._fused is not None and self._fused.clips:
             return self._row_fused(values)
         return self._row_one(values) if self._evaluate_one is not None else None
 
@@ -262,7 +274,7 @@ class Kernel:
         specialisation, so they go the slow way once converted)."""
         bufs = getattr(self._local, "row", None)
         if bufs is None:
-            bufs = self._local.row = (np.empty(self._row_work), np.empty(self._n_out))
+            bufs = self._local.row = (np.empty(self._fused.row_work), np.empty(self._n_out))
         work, out = bufs
         if type(values) is not tuple:
             values = tuple(values)  # a list would reach numba as a reflected list
@@ -273,7 +285,8 @@ class Kernel:
                 except (TypeError, ValueError):
                     return None
                 break
-        if self._fused_row(values, self._fused[1], self._fused[2], work, out) >= 0:
+        f = self._fused
+        if f.row(values, f.ints, f.floats, work, out) >= 0:
             return None
         return tuple(out.tolist())
 
