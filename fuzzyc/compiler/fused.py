@@ -36,7 +36,7 @@ stays in L1/L2."""
 
 
 class Tables(NamedTuple):
-    """The plan as flat arrays, in the loop's argument order."""
+    """The plan as flat arrays; ``pack`` lays them out for the loop."""
 
     row_input: np.ndarray  # [R] input of each membership row
     row_shape: np.ndarray  # [R] SHAPES index
@@ -74,7 +74,7 @@ def tables(plan, defuzz: str) -> Tables | None:
         params[r, : len(values)] = values
     for r, (_, a, _, c, _) in zip(*stacked_triangles(plan)):
         params[r, 0], params[r, 2] = a, c  # shoulders the input cannot pass, as slopes
-    units_at, members_at, roots, weights, mus, covers, grids, no_fire = [0], [0], [], [], [], [], [], []
+    units_at, members_at, roots, weights, covers, grids, no_fire = [0], [0], [], [], [], [], []
     for out in plan.outputs:
         units = dz.output_units(plan, out)
         grid, mu, _ = dz.grid_tables(plan, out, units)
@@ -82,15 +82,15 @@ def tables(plan, defuzz: str) -> Tables | None:
             roots.extend(root for root, _ in members)
             weights.extend(float(wt) for _, wt in members)
             members_at.append(len(roots))
-        covers.append([[(len(mus) + u, mu[u, i]) for u in np.flatnonzero(mu[:, i])] for i in range(mu.shape[1])])
-        mus.extend(mu)
-        units_at.append(len(mus))
+        first = units_at[-1]  # the output's units are numbered on from the previous outputs'
+        covers.append([[(first + u, mu[u, i]) for u in np.flatnonzero(mu[:, i])] for i in range(mu.shape[1])])
+        units_at.append(first + len(mu))
         grids.append(grid)
         no_fire.append(float(out.no_fire))
     if len({len(g) for g in grids}) != 1:
         return None
     S = len(grids[0])
-    U = len(mus)
+    U = units_at[-1]
     depth = max(1, max(len(at) for cover in covers for at in cover))
     cover_unit = np.full((len(covers), S, depth), U, dtype=np.int64)
     cover_mu = np.zeros((len(covers), S, depth))
@@ -171,8 +171,9 @@ _loop = None
 
 
 def loop():
-    """The compiled loop (a batch function and a one-row function), or None without numba. Compiled (or read from numba's cache) on the
-    first call, so ``import fuzzyc`` never imports numba."""
+    """The compiled loop (a batch function and a one-row function), or None without numba.
+    Compiled (or read from numba's cache) on the first call, so ``import fuzzyc`` never
+    imports numba."""
     global _loop  # a cache of an immutable function, not state: every caller gets the same one
     if _loop is None:
         try:
