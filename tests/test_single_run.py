@@ -145,6 +145,10 @@ def resume_equals_whole(stopped: Path, whole: Path) -> None:
     assert data["exact"] and "start over" not in done.stderr  # the robot's state came back with it
     assert records(stopped) == records(whole)
     assert_same_agent(checkpoint.load(stopped), checkpoint.load(whole))
+    # wall time goes on from the checkpoint's: the resumed run's total includes the first process
+    walls = [json.loads(line)["wall_time_s"] for line in (stopped / "training.jsonl").read_text().splitlines()]
+    assert walls == sorted(walls) and data["wall_time_s"] > 0
+    assert checkpoint.load(stopped)["wall_time_s"] > data["wall_time_s"]
 
 
 def test_kill_9_then_resume_gives_the_uninterrupted_run(tmp_path):

@@ -107,7 +107,9 @@ def _train(pack: PopulationRun) -> list[dict]:
     if data is not None and not _same_population(data, pack):
         data = None  # a checkpoint of an older version of these items: start over
     specs, resumed_from = [], {}
+    wall_before = 0.0  # the population's wall time in earlier processes, for a resumed one
     if data is not None:
+        wall_before = max(float(entry.get("wall_time_s", 0.0)) for entry in data["members"])
         for run, entry in zip(pack.members, data["members"]):
             episodes = entry["counters"]["episodes"]
             resumed_from[run.dir] = episodes
@@ -127,7 +129,7 @@ def _train(pack: PopulationRun) -> list[dict]:
         train_population(specs, directory, resume=data)
     except Interrupted as stop:
         raise RunInterrupted(f"{pack.id}: interrupted; checkpoint {stop}") from None
-    wall = time.perf_counter() - start
+    wall = wall_before + time.perf_counter() - start
     summaries = []
     for run in pack.members:
         records = rundir.read_log(Path(run.dir))

@@ -9,6 +9,7 @@ member's. The stop rules (`stop_reason`) are here once, for training and for `--
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -56,6 +57,9 @@ class Member:
     counters: Counters = field(default_factory=Counters)
     reason: str = ""  # why it stopped; "" while it trains
     records: list = field(default_factory=list)
+    # seconds spent training it in the processes before this one (a resume goes on from there);
+    # not a counter: two runs that are equal step for step differ in it
+    wall_time_before: float = 0.0
 
     def __post_init__(self):
         self.run_dir = Path(self.run_dir)
@@ -99,11 +103,19 @@ class Member:
             self.noise.reset(mask)
         self.episode_q0[mask] = q0[mask]
 
-    def finish_episodes(self, records: list[dict], wall_time: float) -> None:
+    def start_clock(self) -> None:
+        self._clock = time.perf_counter()
+
+    @property
+    def wall_time(self) -> float:
+        """Seconds spent training it, this process and the earlier ones."""
+        return self.wall_time_before + time.perf_counter() - self._clock
+
+    def finish_episodes(self, records: list[dict]) -> None:
         """Number, average and log the records of this agent's episodes that just ended."""
         logging = self.training  # every episode of the step that ends the run is logged
         for record in records:
-            close_episode(record, self.counters, self.reward_average, wall_time)
+            close_episode(record, self.counters, self.reward_average, self.wall_time)
             if logging:
                 self.log.write(json.dumps(record) + "\n")
                 self.records.append(record)
@@ -150,6 +162,7 @@ class Member:
                 "torch": torch.get_rng_state(),
             },
             "counters": vars(self.counters).copy(),
+            "wall_time_s": round(self.wall_time, 3),
             "reward_window": list(self.reward_average.values),
             "slot_episode": self.slot_episode.tolist(),
             "exact": seeded and (exact_env or bool(np.all(self.episode_length == 0))) and buffer_state is not None,
@@ -169,6 +182,7 @@ class Member:
         self.action_rng = checkpoint.restore_generator(states["actions"])
         self.sampling_rng = checkpoint.restore_generator(states["sampling"])
         self.counters = Counters(**data["counters"])
+        self.wall_time_before = float(data.get("wall_time_s", 0.0))  # older checkpoints lack it
         self.reward_average = MovingAverage(self.config.average_window, list(data["reward_window"]))
         self.slot_episode = np.asarray(data["slot_episode"], dtype=np.int64).copy()
         was_finished = bool(data.get("reason"))

@@ -163,6 +163,7 @@ def train_population(
 
     for member in members:
         member.open_log()
+        member.start_clock()
     progress = progress or PopulationProgress(k_agents, enabled=False)
     progress.begin(sum(m.counters.episodes for m in members), sum(m.counters.global_step for m in members))
     start = time.perf_counter()
@@ -286,7 +287,6 @@ def train_population(
             if any_done or spent.any():
                 count()
             if any_done:
-                wall = time.perf_counter() - start
                 finished = np.flatnonzero(done.any(axis=1))
                 for k in finished:
                     m = members[k]
@@ -294,7 +294,7 @@ def train_population(
                     records = episode_records(
                         part, done[k], terminated[k], truncated[k], n, m.episode_reward, m.episode_length, m.episode_q0
                     )
-                    m.finish_episodes(records, wall)
+                    m.finish_episodes(records)
                 if seeded:  # reset the finished robots now, each with its next episode's seed
                     for k in finished:
                         members[k].number_episodes(done[k])
