@@ -47,14 +47,13 @@ trajectories_map: office
 default_profile: paper
 
 profiles:
-  # paper: the paper's budget, the default. Not run yet; estimated wall time on the project's
-  # 2-core machine: 4-8 hours (likely ~6). Measured on one core of that machine while loaded:
-  # `fuzzynav train --rulebook rulebooks/paper.fz --seeds 0,1,2 --steps 20000` (one population
-  # of 3) took 91.6 s, ~690 agent-steps/s. Here 2 populations of 3 run side by side; each agent
-  # takes 6000 episodes of 600-1000 steps (3.6-6 M steps: the 40 000-step agents survived ~55 %
-  # of 1000-step episodes) unless the stop value is reached, which the circling agents' ~0.3
-  # reward per step never does: 10.8-18 M agent-steps per population, 4.3-7.2 h. Evaluation ran
-  # at 54 000-76 000 robot-steps/s: at most 6 M steps per agent and map, 24 of them, <= 25 min.
+  # paper: the paper's budget, the default: hours. Running since 17 Dec 2026 as one population
+  # of the 6 agents on one core (`--workers 1`), resumed after each stop, 1.57 M steps per agent
+  # after 2.6 h (~170 steps/s per agent, with the other core busy); docs/results.md has the interim
+  # evaluation. Each agent takes up to 6000 episodes of 600-1000 steps unless the stop value is
+  # reached: 3.6-6 M steps, 6-10 h on one worker, about half that on 2 (populations of 3 side by
+  # side). Evaluation ran at 54 000-76 000 robot-steps/s: at most 6 M steps per agent and map, 24
+  # of them, <= 25 min.
   paper:
     training:
       episodes: 6000       # per agent, as the paper (MATLAB allows up to 10000)
