@@ -49,7 +49,7 @@ def _read(a):
 def _covered(rb) -> bool:
     shapes = {(v.name, t.name): t.membership.type for v in rb.inputs for t in v.terms}
     read = set().union(*(_read(r.antecedent) for r in rb.rules))
-    return all(shapes[k] in lowered.SHAPES for k in read)
+    return all(lowered.SHAPES.index(shapes[k]) in lowered.LOOP_SHAPES for k in read)
 
 
 @pytest.mark.parametrize("i", range(SAMPLE_SIZE))

@@ -126,17 +126,18 @@ def test_row_by_row_equals_batch(i, mode):
 
 @pytest.mark.parametrize("mode", ["matlab", "exact"])
 @pytest.mark.parametrize("i", range(SAMPLE_SIZE))
-def test_small_batch_function_equals_large_batch_function(i, mode):
-    # the reference comparisons above run a few rows, so through evaluate_small; this one checks
-    # the large-batch function (antecedent DAG, grid by runs) against it on the same rows
+def test_interpreter_across_chunks_equals_small_batches(i, mode):
+    # the reference comparisons above run a few rows at a time; this one runs the numpy
+    # interpreter over more rows than one chunk (its workspace buffers change width between
+    # chunks) against the same rows in small batches
     rb = sample(smooth_out=False)[i]
     if mode == "exact" and rb.operators.aggregation == "probor":
         rb = with_operators(rb, aggregation="max")
-    k = compiled(rb, defuzz=mode, jit=False)  # the generated functions, not the fused loop
+    k = compiled(rb, defuzz=mode, jit=False)  # the numpy interpreter, not the fused loop
     P = _points(rb, 20, i)
-    X = np.repeat(P, -(-(kernel.SMALL + 40) // len(P)), axis=0)[: kernel.SMALL + 40]
+    X = np.repeat(P, -(-(kernel.CHUNK + 40) // len(P)), axis=0)[: kernel.CHUNK + 40]
     large = k(X)
-    small = np.concatenate([k(X[: kernel.SMALL]), k(X[kernel.SMALL :])])
+    small = np.concatenate([k(X[j : j + 61]) for j in range(0, len(X), 61)])
     np.testing.assert_allclose(large, small, rtol=1e-12, atol=1e-12)
 
 

@@ -4,26 +4,22 @@
     kernel(X)                                         # X [B, n_inputs] -> [B] or [B, n_outputs]
     kernel(linear_speed=v, angular_speed=w, obstacle_distance=d)
 
-Stages: ``plan`` (index tables, built once) -> ``codegen`` (deterministic source) -> ``exec``
-(a unique filename registered in linecache, so tracebacks show the generated lines) -> Kernel.
+Stages: ``plan`` (index tables, built once) -> ``lowered`` (the plan as flat tables with named
+fields) -> an interpreter over them: the compiled loop (``loop_numba``) where it covers the
+tables, else the vectorised numpy interpreter (``interpret_numpy``) -> Kernel.
 ``backend="torch"`` builds a differentiable kernel instead (``fuzzyc.compiler.torch_backend``).
 """
 
 from __future__ import annotations
 
-import builtins
-import hashlib
-import itertools
-import linecache
-
 from fuzzyc.checker import require_checked
-from fuzzyc.compiler.kernel import InputError, Kernel, loop_takes_rows
+from fuzzyc.compiler import lowered
+from fuzzyc.compiler.kernel import InputError, Kernel
 from fuzzyc.compiler.plan import PlanError, build_plan
 
 __all__ = ["compile", "InputError", "Kernel", "PlanError"]
 
 DEFUZZ_MODES = ("matlab", "exact")
-_counter = itertools.count()
 
 
 def compile(rulebook, backend: str = "numpy", defuzz: str = "matlab", dtype=None, jit: bool | None = None):
@@ -32,7 +28,7 @@ def compile(rulebook, backend: str = "numpy", defuzz: str = "matlab", dtype=None
 
     ``jit``: the numpy backend runs batches through one compiled loop (numba, ``loop_numba``) where it
     covers the rulebook (None, the default: when numba is installed; True: required, else an
-    error; False: the generated numpy code only). Outputs agree to rounding either way.
+    error; False: the numpy interpreter only). Outputs agree to rounding either way.
     """
     if defuzz not in DEFUZZ_MODES:
         raise ValueError(f"defuzz must be one of {DEFUZZ_MODES}, got {defuzz!r}")
@@ -46,31 +42,20 @@ def compile(rulebook, backend: str = "numpy", defuzz: str = "matlab", dtype=None
         raise ValueError(f"backend must be 'numpy' or 'torch', got {backend!r}")
     if dtype not in (None, "float64") and getattr(dtype, "__name__", str(dtype)) not in ("float64",):
         raise ValueError("the numpy backend computes in float64 (MATLAB's precision)")
-    from fuzzyc.compiler.codegen import generate
-    from fuzzyc.compiler.namespace import namespace
-
-    fused = _fused(plan, defuzz, jit)
-    generated = generate(plan, defuzz, one_row=fused is None or not loop_takes_rows(plan))
-    ns = namespace(plan, generated.constants)
-    digest = hashlib.sha1(generated.source.encode()).hexdigest()[:10]
-    filename = f"<fuzzyc-kernel-{digest}-{next(_counter)}>"
-    linecache.cache[filename] = (len(generated.source), None, generated.source.splitlines(True), filename)
-    exec(builtins.compile(generated.source, filename, "exec"), ns)
-    return Kernel(plan, generated, ns, defuzz=defuzz, fused=fused)
+    tables = lowered.tables(plan, defuzz)
+    return Kernel(plan, tables, defuzz=defuzz, loop=_loop(tables, jit))
 
 
-def _fused(plan, defuzz: str, jit: bool | None):
+def _loop(tables, jit: bool | None):
     if jit is False:
         return None
-    from fuzzyc.compiler import lowered
-
-    tables = lowered.tables(plan, defuzz)
-    loop = lowered.loop() if tables is not None else None
+    covered = lowered.loop_covers(tables)
+    loop = lowered.loop() if covered else None
     if jit and loop is None:
         why = (
             "numba is not installed (pip install numba)"
-            if tables is not None
+            if covered
             else "the fused loop covers Mamdani rulebooks in matlab mode with closed-form shapes only"
         )
         raise ValueError(f"jit=True: {why}")
-    return None if loop is None else (loop, tables)
+    return loop

@@ -1,9 +1,8 @@
 """Inclusion-exclusion over an output's units, for the closed forms of the centroid.
 
 ``max_u v_u(y)`` is ``sum over nonempty subsets S of sign(S) * min_{u in S} v_u(y)``, and only the
-subsets whose members overlap (are nonzero together somewhere) contribute. Both closed forms
-enumerate those subsets here: the sampled centroid's one-row tables (``defuzzify.grid_subsets``)
-and exact mode's bands (``exact_closed_form.min_max_bands``).
+subsets whose members overlap (are nonzero together somewhere) contribute. Exact mode's closed
+form (``exact_closed_form.min_max_bands``) enumerates those subsets here.
 """
 
 from __future__ import annotations

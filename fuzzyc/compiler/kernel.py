@@ -1,28 +1,28 @@
 """The Kernel: binds input arrays, applies each input's out-of-range policy (``input_policy``),
-chunks large batches and calls the generated code, or the compiled loop (``loop_numba``) where it
-covers the rulebook: that loop applies the clip and matlab policies and finds NaNs itself.
+chunks large batches and runs the numpy interpreter (``interpret_numpy``) over the lowered
+tables, or the compiled loop (``loop_numba``) where it covers them: that loop applies the clip
+and matlab policies and finds NaNs itself.
 """
 
 from __future__ import annotations
 
 import threading
 from dataclasses import dataclass
+from functools import cached_property, partial
 
 import numpy as np
 
+from fuzzyc.compiler import lowered
 from fuzzyc.compiler.input_policy import InputError, InputPolicies
+from fuzzyc.compiler.interpret_numpy import Interpreter
 from fuzzyc.compiler.membership_array import NUMPY
 from fuzzyc.compiler.workspace import Workspace
 
 __all__ = ["InputError", "Kernel", "KernelInput", "KernelOutput", "loop_takes_rows"]
 
 CHUNK = 2048
-"""Rows per call of the generated code: large enough that numpy's per-call overhead is small
+"""Rows per call of the interpreter: large enough that numpy's per-call overhead is small
 against the arithmetic, small enough that the scratch buffers stay a few megabytes."""
-
-
-SMALL = 384
-"""Up to this many rows a call takes ``evaluate_small`` (fewer numpy calls, more arithmetic)."""
 
 
 @dataclass(frozen=True)
@@ -58,21 +58,29 @@ def loop_takes_rows(plan) -> bool:
     return all(i.policy in ("clip", "matlab") for i in plan.inputs)
 
 
+def _integrate(exact, o, S, out):
+    from fuzzyc.compiler import exact_per_row
+
+    exact_per_row.evaluate(S, exact[o], out)
+
+
 class Kernel:
     """``kernel(X)`` with X ``[B, n_inputs]`` in ``kernel.inputs`` order, or ``kernel(**arrays)``
     by input name; returns ``[B]`` for one output, ``[B, n_outputs]`` otherwise."""
 
-    def __init__(self, plan, generated, namespace, defuzz: str, backend: str = "numpy", fused=None):
+    def __init__(self, plan, tables, defuzz: str, backend: str = "numpy", loop=None):
         self.inputs = tuple(KernelInput(i.name, i.signal, i.range, i.policy) for i in plan.inputs)
         self.outputs = tuple(KernelOutput(o.name, o.range) for o in plan.outputs)
-        self.source = generated.source
         self.defuzz = defuzz
         self.backend = backend
         self.plan = plan
-        self._evaluate = namespace["evaluate"]
-        self._evaluate_small = namespace.get("evaluate_small", self._evaluate)
-        self._evaluate_one = namespace.get("evaluate_one")
-        self._errstate = generated.needs_errstate
+        self.tables = tables
+        integrate = None
+        if np.any(tables.output_kind == lowered.ROWS):
+            from fuzzyc.compiler import exact_per_row
+
+            integrate = partial(_integrate, exact_per_row.tables(plan))
+        self._interpret = Interpreter(tables, integrate)
         self._local = threading.local()  # one Workspace per thread: kernels may be shared
         self._names = tuple(i.name for i in plan.inputs)
         self._index = {n: k for k, n in enumerate(self._names)}
@@ -80,22 +88,29 @@ class Kernel:
         self._n = n
         self._n_out = len(plan.outputs)
         self.policies = InputPolicies.from_plan(plan)
-        # the fused loop (numba), where it covers the plan: its function, and the plan packed
+        # the fused loop (numba), where it covers the tables: its functions, and the tables packed
         # with the clip bounds (policies clip/matlab: it clips) or with none (others: _prepare)
-        self.jit = fused is not None
+        self.jit = loop is not None
         self._fused = None
-        self._has_row = self._evaluate_one is not None
-        if fused is not None:
+        self._has_row = False
+        if loop is not None:
             from fuzzyc.compiler.loop_numba import pack, row_work_size, scratch_size
 
-            (batch, row), tables = fused
+            batch, row = loop
             clips = loop_takes_rows(plan)
             pol = self.policies
             lo, hi = (pol.clip_lo[:, 0], pol.clip_hi[:, 0]) if clips else (np.full(n, -np.inf), np.full(n, np.inf))
             self._fused = _Fused(
                 batch, row, *pack(tables, lo, hi), scratch_size(tables, n), row_work_size(tables, n), clips
             )
-            self._has_row = self._has_row or clips
+            self._has_row = clips
+
+    @cached_property
+    def source(self) -> str:
+        """The standalone module's text for this rulebook (what ``fuzzyc compile -o`` writes)."""
+        from fuzzyc.compiler.standalone import module_text
+
+        return module_text(self.plan, self.tables, self.defuzz)
 
     def __repr__(self) -> str:
         ins = ", ".join(i.name for i in self.inputs)
@@ -158,7 +173,7 @@ class Kernel:
         X, shape = self._bind(args, signals)
         B = X.shape[1]
         if self._has_row and B == 1 and not shape == ():
-            fast = self._row_fast(tuple(X[:, 0].tolist()))
+            fast = self._row_fused(tuple(X[:, 0].tolist()))
             if fast is not None:
                 out = np.array(fast)
                 return out if self._n_out == 1 else out.reshape(1, -1)
@@ -171,10 +186,7 @@ class Kernel:
         result = np.empty((B, self._n_out)) if self._n_out > 1 else np.empty(B)
         OUT = result.T if self._n_out > 1 else result.reshape(1, B)
         Xc, blank = self._prepare(X)
-        if self._errstate:
-            with np.errstate(all="ignore"):
-                self._run(Xc, OUT, B)
-        else:
+        with np.errstate(all="ignore"):  # only far inputs reach inf/0 limits; values stay right
             self._run(Xc, OUT, B)
         if blank is not None and blank.any():
             OUT[:, blank] = np.nan
@@ -204,36 +216,26 @@ class Kernel:
 
     def _run(self, Xc, OUT, B):
         ws = self._workspace()
-        if B <= SMALL:
-            self._evaluate_small(Xc, OUT, ws)
-            return
         for start in range(0, B, CHUNK):
             stop = min(start + CHUNK, B)
-            self._evaluate(Xc[:, start:stop], OUT[:, start:stop], ws)
+            self._interpret(Xc[:, start:stop], OUT[:, start:stop], ws)
 
     def row(self, *values) -> tuple:
         """One row of numbers in ``inputs`` order -> a tuple of floats, one per output.
 
-        The cheap path for one robot in a control loop: where the rulebook has a scalar form it
-        runs on Python floats with no numpy call at all; otherwise (and for values the scalar
-        path leaves to the array path: NaN, inf, out of range under a strict policy) it is
-        ``kernel(X)`` on a one-row X, with the same errors.
+        The cheap path for one robot in a control loop: where the compiled loop takes single
+        rows, its one-row function (no numpy call at all); otherwise (and for values it leaves to
+        the array path: NaN, or values that are not numbers) it is ``kernel(X)`` on a one-row X,
+        with the same errors.
         """
         if len(values) != self._n:
             raise TypeError(f"row() takes {self._n} values ({', '.join(self._names)}), got {len(values)}")
         if self._has_row:
-            out = self._row_fast(values)
+            out = self._row_fused(values)
             if out is not None:
                 return out
         y = self(np.array([values], dtype=float))
         return tuple(float(v) for v in np.reshape(y, -1))
-
-    def _row_fast(self, values):
-        """One row without numpy's array machinery: the fused loop's one-row function, else the
-        generated Python scalar function; None where neither applies (then the array path)."""
-        if self._fused is not None and self._fused.clips:
-            return self._row_fused(values)
-        return self._row_one(values) if self._evaluate_one is not None else None
 
     def _row_fused(self, values):
         """One row through the fused loop's one-row function; None to take the array path
@@ -257,11 +259,6 @@ class Kernel:
             return None
         return tuple(out.tolist())
 
-    def _row_one(self, values):
-        """One row on floats with the policies applied in Python; None to take the array path."""
-        xs = self.policies.row(values)
-        return None if xs is None else self._evaluate_one(*xs)
-
     def _call_one(self, signals):
         try:
             values = tuple(float(signals[n]) for n in self._names)
@@ -270,7 +267,7 @@ class Kernel:
         for n in self._names:
             if np.ndim(signals[n]) != 0:
                 return None
-        out = self._row_fast(values)
+        out = self._row_fused(values)
         if out is None:
             return None
         return np.float64(out[0]) if self._n_out == 1 else np.array(out)

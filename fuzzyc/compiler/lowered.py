@@ -1,17 +1,60 @@
-"""The lowered form: a plan as flat tables with named fields (``Tables``), what the compiled
-loop (``loop_numba``, numba) interprets, for the plans it covers.
+"""The lowered form: a plan as flat tables with named fields (``Tables``), for every rulebook the
+model accepts. Two interpreters read it: the compiled loop (``loop_numba``, numba; block and row)
+for the tables it covers (``loop_covers``), and the vectorised numpy interpreter
+(``interpret_numpy``) for all of them, which ``fuzzyc compile -o`` embeds with the tables.
 
-Why a loop over tables: the generated numpy code pays numpy's per-call overhead (about 2 us a
-call) some 30 times per call, and at large batches it streams the 101-sample grid through memory
-several times over. One compiled pass per block of rows does neither: a 64-row call costs the
-row arithmetic plus one dispatch. The loop is generic, driven by the tables, so numba compiles it
-once per machine (``cache=True``), not once per rulebook.
+Why tables and a generic interpreter: numba compiles the loop once per machine (``cache=True``),
+not once per rulebook, and the standalone module is the same interpreter text for every rulebook
+with the tables as literals (nothing generated per rulebook but numbers).
 
-Covered: Mamdani systems in ``matlab`` mode whose inputs use the closed-form shapes below, with
-every defuzzifier; anything else (``points`` shapes, Sugeno, expression outputs, exact mode)
-returns None from ``tables`` and runs the generated numpy code (``codegen``). The loop's
-arithmetic follows ``membership_array`` and ``defuzzify`` operation for operation, so the two
-agree to rounding of the sums (tested).
+Fields (``R`` membership rows, ``A`` atoms, ``M`` antecedent nodes, ``U`` units over all outputs,
+``E`` unit members, ``S`` grid samples, ``D`` cover depth, ``n`` inputs, ``m`` outputs):
+
+``input_lo``, ``input_hi`` [n], ``input_policy`` [n]
+    Each input's range and out-of-range policy (``POLICIES`` index; ``input_policy`` applies it).
+``row_input``, ``row_shape``, ``row_params`` [R, P], ``row_n_params`` [R]
+    One membership degree per row: shape ``SHAPES[row_shape]`` of input ``row_input`` with its
+    first ``row_n_params`` parameters, MATLAB order, zero padded (``P`` is 4, or the longest
+    ``points`` list). A triangle shoulder the input cannot pass (its policy keeps values in
+    range and the shoulder sits at the range's end) is stored as a slope that stays >= 1 there:
+    the same values, and the loop's one-division form applies.
+``atom_row``, ``atom_power``, ``atom_negated`` [A]
+    ``x is [not] [hedges] t``: ``mu[atom_row] ** atom_power``, then ``1 - .`` where negated.
+``node_op``, ``node_a``, ``node_b``, ``node_level`` [M]
+    Antecedent nodes (``NODE_OPS``) over ids: atoms ``0..A-1``, then nodes ``A..A+M-1``;
+    ``node_b`` is -1 for ``not``. Nodes are ordered by level (a node's children are on lower
+    levels), then by op, so each run of one (level, op) is one stacked operation.
+``codes``
+    ``and`` (0 min, 1 prod), ``or`` (0 max, 1 probor), implication (0 min, 1 prod),
+    aggregation (0 max, 1 sum, 2 probor), how a unit combines its members (0 max, 1 add), and
+    the defuzzifier (``DEFUZZIFIERS`` index); ``loop_numba`` names the positions.
+``output_kind`` [m], ``output_order`` [m]
+    How each output is computed (``OUTPUT_KINDS``), and the order outputs are computed in
+    (an expression output after the outputs it reads).
+``output_units`` [m + 1], ``unit_members`` [U + 1], ``member_root``, ``member_weight`` [E]
+    Offsets: output ``o``'s units are ``output_units[o]:output_units[o + 1]``, unit ``u``'s members
+    ``unit_members[u]:unit_members[u + 1]``; a unit's strength is ``combine(weight * firing)``
+    over its members (antecedent ids).
+``cover_unit``, ``cover_mu`` [m, S, D], ``grid`` [m, S]
+    The sampled output sets (``grid`` kind): at each grid sample the units whose membership is
+    nonzero there and that membership, padded with unit ``U`` (strength 0) and 0.
+``no_fire`` [m]
+    An output's value where no rule fires (NaN for expression outputs).
+``unit_level_coef`` [U, n], ``unit_level_const`` [U]
+    Sugeno: each unit's output level, ``coef @ x + const`` (a constant term has zero coefficients).
+``output_pairs`` [m + 1], ``pair_left``, ``pair_right``
+    Exact mode's closed form (``bands`` kind): an output's subset rows after its unit rows,
+    each ``min(sub[pair_left], sub[pair_right])`` (indices into that output's units then pairs).
+``output_bands`` [m + 1], ``band_subset``, ``band_h0``, ``band_width``, ``band_coef`` [., 2, 3], ``band_center`` [m]
+    Its bands: ``v = clip(sub[band_subset] - band_h0, 0, band_width)``; moment about
+    ``band_center`` and area are ``sum band_coef[b, :, d] * v^(d+1)`` (``exact_closed_form``).
+``output_exprs`` [m + 1], ``expr_op``, ``expr_arg`` [K, 3], ``expr_value`` [K]
+    Expression outputs as instructions, each output's a run of them ending in its value:
+    ``EXPR_OPS[expr_op]`` over earlier instructions ``expr_arg`` (or, for ``input``/``output``,
+    that index; for ``number``, ``expr_value``). Inputs are read after their policy.
+
+Exact mode's general case (kind ``rows``) is integrated by ``exact_per_row`` on the output's unit
+strengths; its tables hold term shapes, so the interpreter takes it as a function.
 """
 
 from __future__ import annotations
@@ -20,8 +63,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from fuzzyc import expression as ex
 from fuzzyc.compiler import defuzzify as dz
-from fuzzyc.compiler.codegen import stacked_triangles
+from fuzzyc.compiler import exact_closed_form as exact
+from fuzzyc.compiler.plan import ExpressionOutputPlan, Plan
 
 SHAPES = (
     "triangle",
@@ -38,111 +83,308 @@ SHAPES = (
     "singleton",
     "linear_s",
     "linear_z",
+    "points",
 )
-_SHAPE_CODE = {name: k for k, name in enumerate(SHAPES)}
-_NODE_CODE = {"and": 0, "or": 1, "not": 2, "max": 3}
-_DEFUZZ_CODE = {"centroid": 0, "bisector": 1, "mom": 2, "som": 3, "lom": 4}
+LOOP_SHAPES = frozenset(range(SHAPES.index("points")))
+"""The shapes the compiled loop has a scalar form of (all but ``points``)."""
+NODE_OPS = ("and", "or", "not", "max")
+DEFUZZIFIERS = ("centroid", "bisector", "mom", "som", "lom", "wtaver", "wtsum")
+POLICIES = ("clip", "error", "nan", "matlab")
+OUTPUT_KINDS = ("constant", "grid", "sugeno", "bands", "rows", "expression")
+CONSTANT, GRID, SUGENO, BANDS, ROWS, EXPRESSION = range(len(OUTPUT_KINDS))
+EXPR_OPS = (
+    "number",
+    "input",
+    "output",
+    "negate",
+    "+",
+    "-",
+    "*",
+    "/",
+    "^",
+    "abs",
+    "sqrt",
+    "exp",
+    "log",
+    "tanh",
+    "min",
+    "max",
+    "clip",
+)
 
 BLOCK = 128
-"""Rows per pass of the loop: each stage runs over a block of rows in its innermost loop, so the
-compiler can use SIMD lanes across rows; the block's scratch (a few hundred rows of doubles)
-stays in L1/L2."""
+"""Rows per pass of the compiled loop: each stage runs over a block of rows in its innermost
+loop, so the compiler can use SIMD lanes across rows; the block's scratch (a few hundred rows of
+doubles) stays in L1/L2."""
 
 
 class Tables(NamedTuple):
-    """The plan as flat arrays, one field per table (``loop_numba.pack`` lays them out for the loop)."""
+    """The plan as flat arrays; every field is described in the module docstring."""
 
-    row_input: np.ndarray  # [R] input of each membership row
-    row_shape: np.ndarray  # [R] SHAPES index
-    row_params: np.ndarray  # [R, 4] MATLAB-order parameters, zero padded
-    atom_row: np.ndarray  # [A]
-    atom_power: np.ndarray  # [A] hedge power
-    atom_negated: np.ndarray  # [A] 0/1
-    node_op: np.ndarray  # [M] _NODE_CODE
-    node_a: np.ndarray  # [M] child ids: atoms 0..A-1, then nodes A..A+M-1
-    node_b: np.ndarray  # [M] (-1 for not)
-    codes: np.ndarray  # and, or, implication, aggregation, unit combine, defuzzifier
-    output_units: np.ndarray  # [n_outputs + 1] unit offsets per output
-    unit_members: np.ndarray  # [U + 1] member offsets per unit
-    member_root: np.ndarray  # [members] antecedent id
-    member_weight: np.ndarray  # [members]
-    cover_unit: np.ndarray  # [n_outputs, S, D] units nonzero at each sample, padded with U
-    cover_mu: np.ndarray  # [n_outputs, S, D] their memberships there (0 in the padding)
-    grid: np.ndarray  # [n_outputs, S]
-    no_fire: np.ndarray  # [n_outputs]
+    input_lo: np.ndarray
+    input_hi: np.ndarray
+    input_policy: np.ndarray
+    row_input: np.ndarray
+    row_shape: np.ndarray
+    row_params: np.ndarray
+    row_n_params: np.ndarray
+    atom_row: np.ndarray
+    atom_power: np.ndarray
+    atom_negated: np.ndarray
+    node_op: np.ndarray
+    node_a: np.ndarray
+    node_b: np.ndarray
+    node_level: np.ndarray
+    codes: np.ndarray
+    output_kind: np.ndarray
+    output_order: np.ndarray
+    output_units: np.ndarray
+    unit_members: np.ndarray
+    member_root: np.ndarray
+    member_weight: np.ndarray
+    cover_unit: np.ndarray
+    cover_mu: np.ndarray
+    grid: np.ndarray
+    no_fire: np.ndarray
+    unit_level_coef: np.ndarray
+    unit_level_const: np.ndarray
+    output_pairs: np.ndarray
+    pair_left: np.ndarray
+    pair_right: np.ndarray
+    output_bands: np.ndarray
+    band_subset: np.ndarray
+    band_h0: np.ndarray
+    band_width: np.ndarray
+    band_coef: np.ndarray
+    band_center: np.ndarray
+    output_exprs: np.ndarray
+    expr_op: np.ndarray
+    expr_arg: np.ndarray
+    expr_value: np.ndarray
 
 
-def tables(plan, defuzz: str) -> Tables | None:
-    """The plan's tables, or None where the loop does not cover it (see the module docstring)."""
-    if defuzz != "matlab" or plan.system != "mamdani" or not plan.outputs:
+def _i64(v, shape=None):
+    a = np.ascontiguousarray(v, dtype=np.int64)
+    return a.reshape(shape) if shape is not None else a
+
+
+def _f64(v, shape=None):
+    a = np.ascontiguousarray(v, dtype=np.float64)
+    return a.reshape(shape) if shape is not None else a
+
+
+def stacked_triangles(plan: Plan):
+    """Triangle rows as ``(row, a, c)`` with a shoulder the input never passes (its policy keeps
+    values in range and the shoulder sits at or beyond the range end) replaced by a slope that
+    stays >= 1 there, which gives the toolbox's value exactly; rows with ``a < b < c`` as they are."""
+    out = []
+    for r, row in enumerate(plan.rows):
+        s = row.shape
+        if s.type != "triangle":
+            continue
+        inp = plan.inputs[row.input]
+        a, b, c = float(s.a), float(s.b), float(s.c)
+        bounded = inp.policy != "matlab"
+        if not (a <= b <= c):
+            continue
+        if a == b:
+            if not (bounded and a <= inp.lo) or b == c:
+                continue
+            a = a - 1.0
+        if b == c:
+            if not (bounded and c >= inp.hi):
+                continue
+            c = c + 1.0
+        out.append((r, a, c))
+    return out
+
+
+def _bands(plan: Plan, out, shapes):
+    """Exact mode's closed form for this output, or None (then ``exact_per_row``)."""
+    if plan.defuzzifier != "centroid" or not shapes:
         return None
-    if any(not hasattr(o, "terms") for o in plan.outputs):
-        return None  # an expression output reads other outputs: the generated code orders them
-    if any(r.shape.type not in _SHAPE_CODE for r in plan.rows):
-        return None
-    if plan.defuzzifier not in _DEFUZZ_CODE:
-        return None
-    params = np.zeros((len(plan.rows), 4))
+    if plan.implication == "min" and plan.aggregation == "max":
+        return exact.min_max_bands(shapes, out.lo, out.hi)
+    if plan.implication == "prod" and plan.aggregation == "sum":
+        return exact.linear_bands(shapes, out.lo, out.hi)
+    return None
+
+
+def _expression(e, plan: Plan, ops: list, args: list, values: list) -> int:
+    """Append ``e``'s instructions; returns the id of the one holding its value."""
+
+    def emit(op, a=-1, b=-1, c=-1, value=0.0):
+        ops.append(EXPR_OPS.index(op))
+        args.append((a, b, c))
+        values.append(float(value))
+        return len(ops) - 1
+
+    if isinstance(e, ex.Number):
+        return emit("number", value=e.value)
+    if isinstance(e, ex.Name):
+        for inp in plan.inputs:  # a name is an input's before an output's
+            if inp.name == e.name:
+                return emit("input", inp.index)
+        return emit("output", next(o.index for o in plan.outputs if o.name == e.name))
+    if isinstance(e, ex.Negate):
+        return emit("negate", _expression(e.operand, plan, ops, args, values))
+    if isinstance(e, ex.Binary):
+        a = _expression(e.left, plan, ops, args, values)
+        return emit(e.op, a, _expression(e.right, plan, ops, args, values))
+    if isinstance(e, ex.Call):
+        ids = [_expression(a, plan, ops, args, values) for a in e.args]
+        if e.function in ("min", "max"):
+            acc = ids[0]
+            for i in ids[1:]:
+                acc = emit(e.function, acc, i)
+            return acc
+        if e.function not in EXPR_OPS:
+            raise ValueError(f"unknown function {e.function!r}")
+        return emit(e.function, *ids)
+    raise TypeError(type(e))
+
+
+def tables(plan: Plan, defuzz: str) -> Tables:
+    """The plan's tables (``defuzz``: ``matlab`` or ``exact``)."""
+    n_in, n_out = len(plan.inputs), len(plan.outputs)
+    width = max([4] + [len(r.shape.params()) for r in plan.rows])
+    params = np.zeros((len(plan.rows), width))
+    n_params = []
     for r, row in enumerate(plan.rows):
         values = [float(v) for v in row.shape.params()]
         params[r, : len(values)] = values
-    for r, (_, a, _, c, _) in zip(*stacked_triangles(plan)):
-        params[r, 0], params[r, 2] = a, c  # shoulders the input cannot pass, as slopes
-    units_at, members_at, roots, weights, covers, grids, no_fire = [0], [0], [], [], [], [], []
+        n_params.append(len(values))
+    for r, a, c in stacked_triangles(plan):
+        params[r, 0], params[r, 2] = a, c
+    sugeno = plan.system == "sugeno"
+    kinds, units_at, members_at, roots, weights, covers, grids, no_fire = [], [0], [0], [], [], [], [], []
+    level_coef, level_const = [], []
+    pairs_at, left, right, bands_at, subset, h0, band_width, coef, center = [0], [], [], [0], [], [], [], [], []
+    exprs_at, expr_ops, expr_args, expr_values = [0], [], [], []
     for out in plan.outputs:
-        units = dz.output_units(plan, out)
-        grid, mu, _ = dz.grid_tables(plan, out, units)
-        for members in units.members:
-            roots.extend(root for root, _ in members)
-            weights.extend(float(wt) for _, wt in members)
-            members_at.append(len(roots))
-        first = units_at[-1]  # the output's units are numbered on from the previous outputs'
-        covers.append([[(first + u, mu[u, i]) for u in np.flatnonzero(mu[:, i])] for i in range(mu.shape[1])])
-        units_at.append(first + len(mu))
+        first = units_at[-1]  # an output's units are numbered on from the previous outputs'
+        cover, grid, kind, bands = [[] for _ in range(plan.samples)], np.zeros(plan.samples), CONSTANT, None
+        if isinstance(out, ExpressionOutputPlan):
+            kind = EXPRESSION
+            _expression(out.expression, plan, expr_ops, expr_args, expr_values)
+            no_fire.append(np.nan)
+            n_units = 0
+        else:
+            units = dz.output_units(plan, out)
+            for members in units.members:
+                roots.extend(root for root, _ in members)
+                weights.extend(float(wt) for _, wt in members)
+                members_at.append(len(roots))
+            n_units = len(units.term)
+            shapes = [out.terms[t].shape for t in units.term]
+            for s in shapes:
+                if sugeno:
+                    lin = s.type == "linear"
+                    level_coef.append([float(c) for c in s.coefficients] if lin else [0.0] * n_in)
+                    level_const.append(float(s.constant) if lin else float(s.value))
+                else:
+                    level_coef.append([0.0] * n_in)
+                    level_const.append(0.0)
+            if sugeno:
+                kind = SUGENO if n_units else CONSTANT
+            elif defuzz == "matlab":
+                kind = GRID
+                grid, mu = dz.grid_tables(plan, out, units)
+                cover = [[(first + u, mu[u, i]) for u in np.flatnonzero(mu[:, i])] for i in range(mu.shape[1])]
+            elif n_units:
+                bands = _bands(plan, out, shapes)
+                kind = ROWS if bands is None else BANDS
+            no_fire.append(float(out.no_fire))
+        if bands is not None:
+            index = {(u,): u for u in range(n_units)}
+            for k, s in enumerate(bands.pairs):
+                index[s] = n_units + k
+                left.append(index[s[:-1]])
+                right.append(s[-1])
+            nb = len(bands.subset)
+            subset.extend(int(v) for v in bands.subset)
+            h0.extend(float(v) for v in bands.h0[:, 0])
+            band_width.extend(float(v) for v in bands.width[:, 0])
+            coef.extend(bands.coef.reshape(2, 3, nb).transpose(2, 0, 1).tolist())
+        center.append(0.0 if bands is None else float(bands.center))
+        pairs_at.append(len(left))
+        bands_at.append(len(subset))
+        exprs_at.append(len(expr_ops))
+        units_at.append(first + n_units)
+        covers.append(cover)
         grids.append(grid)
-        no_fire.append(float(out.no_fire))
-    if len({len(g) for g in grids}) != 1:
-        return None
-    S = len(grids[0])
+        kinds.append(kind)
     U = units_at[-1]
-    depth = max(1, max(len(at) for cover in covers for at in cover))
-    cover_unit = np.full((len(covers), S, depth), U, dtype=np.int64)
-    cover_mu = np.zeros((len(covers), S, depth))
+    depth = max([1] + [len(at) for cover in covers for at in cover])
+    cover_unit = np.full((n_out, plan.samples, depth), U, dtype=np.int64)
+    cover_mu = np.zeros((n_out, plan.samples, depth))
     for o, cover in enumerate(covers):
         for i, at in enumerate(cover):
             for d, (u, m) in enumerate(at):
                 cover_unit[o, i, d], cover_mu[o, i, d] = u, m
-    combine = 1 if plan.aggregation == "sum" else 0
+    combine = 1 if sugeno or plan.aggregation == "sum" else 0
     codes = [
         0 if plan.and_ == "min" else 1,
         0 if plan.or_ == "max" else 1,
         0 if plan.implication == "min" else 1,
         {"max": 0, "sum": 1, "probor": 2}[plan.aggregation],
         combine,
-        _DEFUZZ_CODE[plan.defuzzifier],
+        DEFUZZIFIERS.index(plan.defuzzifier),
     ]
     nodes = plan.nodes
-    i64 = lambda v: np.ascontiguousarray(v, dtype=np.int64)  # noqa: E731
-    f64 = lambda v: np.ascontiguousarray(v, dtype=np.float64)  # noqa: E731
     return Tables(
-        row_input=i64([r.input for r in plan.rows]),
-        row_shape=i64([_SHAPE_CODE[r.shape.type] for r in plan.rows]),
-        row_params=f64(params),
-        atom_row=i64([a.row for a in plan.atoms]),
-        atom_power=f64([float(a.power) for a in plan.atoms]),
-        atom_negated=i64([1 if a.negated else 0 for a in plan.atoms]),
-        node_op=i64([_NODE_CODE[n.op] for n in nodes]),
-        node_a=i64([n.children[0] for n in nodes]),
-        node_b=i64([n.children[1] if len(n.children) > 1 else -1 for n in nodes]),
-        codes=i64(codes),
-        output_units=i64(units_at),
-        unit_members=i64(members_at),
-        member_root=i64(roots),
-        member_weight=f64(weights),
-        cover_unit=i64(cover_unit),
-        cover_mu=f64(cover_mu),
-        grid=f64(np.array(grids)),
-        no_fire=f64(no_fire),
+        input_lo=_f64([i.lo for i in plan.inputs]),
+        input_hi=_f64([i.hi for i in plan.inputs]),
+        input_policy=_i64([POLICIES.index(i.policy) for i in plan.inputs]),
+        row_input=_i64([r.input for r in plan.rows]),
+        row_shape=_i64([SHAPES.index(r.shape.type) for r in plan.rows]),
+        row_params=_f64(params),
+        row_n_params=_i64(n_params),
+        atom_row=_i64([a.row for a in plan.atoms]),
+        atom_power=_f64([float(a.power) for a in plan.atoms]),
+        atom_negated=_i64([1 if a.negated else 0 for a in plan.atoms]),
+        node_op=_i64([NODE_OPS.index(n.op) for n in nodes]),
+        node_a=_i64([n.children[0] for n in nodes]),
+        node_b=_i64([n.children[1] if len(n.children) > 1 else -1 for n in nodes]),
+        node_level=_i64(list(plan.node_levels)),
+        codes=_i64(codes),
+        output_kind=_i64(kinds),
+        output_order=_i64(list(plan.order)),
+        output_units=_i64(units_at),
+        unit_members=_i64(members_at),
+        member_root=_i64(roots),
+        member_weight=_f64(weights),
+        cover_unit=cover_unit,
+        cover_mu=cover_mu,
+        grid=_f64(np.array(grids).reshape(n_out, plan.samples)),
+        no_fire=_f64(no_fire),
+        unit_level_coef=_f64(level_coef, (U, n_in)),
+        unit_level_const=_f64(level_const),
+        output_pairs=_i64(pairs_at),
+        pair_left=_i64(left),
+        pair_right=_i64(right),
+        output_bands=_i64(bands_at),
+        band_subset=_i64(subset),
+        band_h0=_f64(h0),
+        band_width=_f64(band_width),
+        band_coef=_f64(coef, (len(subset), 2, 3)),
+        band_center=_f64(center),
+        output_exprs=_i64(exprs_at),
+        expr_op=_i64(expr_ops),
+        expr_arg=_i64(expr_args, (len(expr_ops), 3)),
+        expr_value=_f64(expr_values),
+    )
+
+
+def loop_covers(t: Tables) -> bool:
+    """Whether the compiled loop takes these tables: Mamdani outputs on the sampled grid only
+    (matlab mode, no Sugeno, no expression output), every row a shape with a scalar form in
+    the loop, and a Mamdani defuzzifier."""
+    return (
+        len(t.output_kind) > 0
+        and bool(np.all(t.output_kind == GRID))
+        and all(int(s) in LOOP_SHAPES for s in t.row_shape)
+        and int(t.codes[5]) < DEFUZZIFIERS.index("wtaver")
     )
 
 

@@ -37,7 +37,7 @@ class NumpyOps:
     @staticmethod
     def clip(x, lo, hi):
         # C order whatever x's: the inputs [n, B] arrive as a transposed [B, n] array, and the
-        # generated code reads each input's row
+        # interpreter reads each input's row
         # (in place where hi broadcasts into y: a scalar, or lo's shape; broadcast_shapes costs 3 us)
         y = np.maximum(x, lo, order="C")
         if type(y) is np.ndarray and (np.ndim(hi) == 0 or np.shape(hi) == np.shape(lo)):

@@ -3,8 +3,8 @@
 Everything later stages need is numbered here: inputs, the membership rows (one per input term a
 rule reads), atoms (``x is [not] [hedges] t``), antecedent nodes (binary after common
 subexpressions are shared), rules with their consequents, and outputs in evaluation order.
-Names stay in the plan only as data (for ``explain`` and error messages); generated code refers
-to everything by index.
+Names stay in the plan only as data (for ``explain`` and error messages); the lowered tables
+refer to everything by index.
 """
 
 from __future__ import annotations

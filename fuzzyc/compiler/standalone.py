@@ -1,10 +1,11 @@
 """A standalone module for one rulebook: readable, deterministic, needing only numpy.
 
-The module holds the generated ``evaluate`` code, the membership and defuzzifier functions it
-calls (their source, copied), every constant as a literal, and a small ``evaluate(X)`` /
-``evaluate_named(**inputs)`` front applying the input policies as the Kernel does (``input_policy``,
-its source copied). Rulebook names reach the text only as ``repr`` string literals or sanitised
-comments, never as code.
+The module holds the lowered tables (``lowered.Tables``) as literals, the numpy interpreter over
+them (``interpret_numpy``, its text copied), the membership shapes, defuzzifier and input
+policies it calls (``membership_array``, ``defuzzify``, ``input_policy``: their source, copied),
+and a small ``evaluate(X)`` / ``evaluate_one(*row)`` / ``evaluate_named(**inputs)`` front applying the input policies as
+the Kernel does. Rulebook names reach the text only as ``repr`` string literals or sanitised
+comments, never as code. ``Kernel.source`` is this text.
 """
 
 from __future__ import annotations
@@ -15,20 +16,22 @@ import numpy as np
 
 from fuzzyc import __version__
 from fuzzyc.compiler import defuzzify as dz
-from fuzzyc.compiler import input_policy
+from fuzzyc.compiler import input_policy, interpret_numpy, lowered
 from fuzzyc.compiler import membership_array as mfn
-from fuzzyc.compiler.codegen import _comment, generate
-from fuzzyc.compiler.namespace import probor_into
 from fuzzyc.compiler.plan import build_plan
 from fuzzyc.compiler.workspace import Workspace
+
+MARKER = "# --- the interpreter (a standalone module embeds the text from here on) ---"
+NOT_CLOSED_FORM = (
+    "a standalone module supports exact mode only where it is closed form "
+    "(min/max or prod/sum centroid over polyline terms); use defuzz='matlab'"
+)
 
 FRONT = '''
 
 CHUNK = 2048
-SMALL = 384  # up to this many rows, the small-batch function (fewer numpy calls)
 _WORKSPACE = Workspace()  # scratch buffers, reused across calls (not thread-safe: one per thread if needed)
-
-
+_INTERPRETER = Interpreter(TABLES)
 _POLICIES = InputPolicies(INPUTS, RANGES, POLICIES)
 
 
@@ -43,14 +46,18 @@ def evaluate(X):
     B = X.shape[0]
     result = np.empty((B, len(OUTPUTS))) if len(OUTPUTS) > 1 else np.empty(B)
     OUT = result.T if len(OUTPUTS) > 1 else result.reshape(1, B)
-    chunk = _evaluate_small if B <= SMALL else _evaluate_chunk
     with np.errstate(all="ignore"):
         for start in range(0, B, CHUNK):
             stop = min(start + CHUNK, B)
-            chunk(Xc[:, start:stop], OUT[:, start:stop], _WORKSPACE)
+            _INTERPRETER(Xc[:, start:stop], OUT[:, start:stop], _WORKSPACE)
     if blank is not None:
         OUT[:, blank] = np.nan
     return result
+
+
+def evaluate_one(*values):
+    """One row of numbers in INPUTS order -> a tuple of floats, one per output."""
+    return tuple(float(v) for v in np.reshape(evaluate(np.array([values], dtype=float)), -1))
 
 
 def evaluate_named(**inputs):
@@ -65,14 +72,27 @@ def evaluate_named(**inputs):
     return out[0] if scalar else out
 '''
 
+TABLES_CLASS = '''class Tables:
+    """The lowered rulebook, one attribute per table (fuzzyc's ``lowered.Tables`` describes them)."""
+
+    def __init__(self, **tables):
+        self.__dict__.update(tables)'''
+
+
+def _comment(text: str) -> str:
+    """A rulebook name made safe for a ``#`` comment: printable ASCII, no line breaks."""
+    return "".join(c if 32 <= ord(c) < 127 else "?" for c in str(text))[:80]
+
+
+def _number(v: float) -> str:
+    return "NAN" if v != v else ("INF" if v == np.inf else ("(-INF)" if v == -np.inf else repr(v)))
+
 
 def _literal(value) -> str:
-    if isinstance(value, tuple):
-        return "(" + "".join(f"{float(v)!r}, " for v in value) + ")"
+    """An array as ``np.array([...]).reshape(shape)``, wrapped at 100 columns."""
     arr = np.asarray(value)
-    if arr.dtype.kind in "iu":
-        return f"np.array({arr.tolist()!r}, dtype=np.intp)"
-    items = [repr(float(v)) for v in arr.reshape(-1)]
+    ints = arr.dtype.kind in "iu"
+    items = [str(int(v)) if ints else _number(float(v)) for v in arr.reshape(-1)]
     lines, line = [], ""
     for item in items:
         if len(line) + len(item) > 88:
@@ -80,19 +100,38 @@ def _literal(value) -> str:
             line = ""
         line += item + ", "
     lines.append(line)
-    text = "[" + "\n    ".join(lines).rstrip(", ") + "]"
-    return f"np.array({text}).reshape({arr.shape!r})"
+    text = "[" + "\n        ".join(lines).rstrip(", ") + "]"
+    return f"np.array({text}, dtype={'np.int64' if ints else 'float'}).reshape({arr.shape!r})"
 
 
-def module_source(rulebook, defuzz: str = "matlab") -> str:
-    """The module's text; identical for identical rulebooks, in any process."""
-    plan = build_plan(rulebook)
-    gen = generate(plan, defuzz)
-    if "exact_per_row(" in gen.source:
-        raise ValueError(
-            "a standalone module supports exact mode only where it is closed form "
-            "(min/max or prod/sum centroid over polyline terms); use defuzz='matlab'"
-        )
+def _helpers(tables) -> list[str]:
+    """The source of what the interpreter calls for these tables, as the library writes it."""
+    used = sorted({lowered.SHAPES[int(s)] for s in tables.row_shape} - {"points"})
+    calls = {"dsigmoid": ["sigmoid"], "psigmoid": ["sigmoid"], "pi": ["s", "z"]}
+    needed = sorted(set(used) | {c for t in used for c in calls.get(t, ())})
+    helpers = [inspect.getsource(mfn.NumpyOps) + "\n\nNUMPY = NumpyOps()"]
+    helpers.extend(
+        inspect.getsource(f) for f in (input_policy.InputError, input_policy.InputPolicies, input_policy._first)
+    )
+    helpers.extend(inspect.getsource(mfn.FUNCTIONS[t]) for t in needed)
+    helpers.append("FUNCTIONS = {" + "".join(f"{t!r}: {mfn.FUNCTIONS[t].__name__}, " for t in used) + "}")
+    name = lowered.DEFUZZIFIERS[int(tables.codes[5])]
+    grid = np.any(tables.output_kind == lowered.GRID)
+    defuzzifiers = {name: dz.MATLAB_DEFUZZIFIERS[name]} if grid and name in dz.MATLAB_DEFUZZIFIERS else {}
+    defuzzifiers.pop("centroid", None)  # the interpreter sums the centroid itself
+    for fn in defuzzifiers.values():
+        if fn in (dz.mom, dz.som, dz.lom):
+            helpers.append(inspect.getsource(dz._max_set))
+        helpers.append(inspect.getsource(fn))
+    helpers.append("MATLAB_DEFUZZIFIERS = {" + "".join(f"{k!r}: {f.__name__}, " for k, f in defuzzifiers.items()) + "}")
+    helpers.append(inspect.getsource(Workspace))
+    return helpers
+
+
+def module_text(plan, tables, defuzz: str) -> str:
+    """The module's text for a plan's tables; identical for identical rulebooks, in any process.
+    An output exact mode integrates row by row (no closed form) raises ``NOT_CLOSED_FORM`` when
+    the module evaluates it."""
     out = [
         f"# Generated by fuzzyc {__version__} from rulebook {_comment(plan.name)!s} (defuzz={defuzz}). "
         "Needs only numpy.",
@@ -100,46 +139,31 @@ def module_source(rulebook, defuzz: str = "matlab") -> str:
         '"""A compiled fuzzy rulebook: ``evaluate(X)`` with X [B, n_inputs] in INPUTS order, or',
         '``evaluate_named(**inputs)``."""',
         "",
-        "from bisect import bisect_left",
-        "from math import exp",
-        "",
         "import numpy as np",
         "",
         "INF = np.inf",
         "NAN = np.nan",
-        "F64 = np.float64",
         f"INPUTS = {tuple(i.name for i in plan.inputs)!r}",
         f"RANGES = {tuple((i.lo, i.hi) for i in plan.inputs)!r}",
         f"POLICIES = {tuple(i.policy for i in plan.inputs)!r}",
         f"OUTPUTS = {tuple(o.name for o in plan.outputs)!r}",
-        "",
     ]
-    for name, value in gen.constants.items():
-        out.append(f"{name} = {_literal(value)}")
-    out.append("")
-    used = sorted({t for t in mfn.FUNCTIONS if f"mf_{t}(" in gen.source})
-    # the input policies and the array operations they (and the shapes) use, as the library writes them
-    helpers = [inspect.getsource(mfn.NumpyOps) + "\n\nNUMPY = NumpyOps()"]
-    helpers.extend(
-        inspect.getsource(f) for f in (input_policy.InputError, input_policy.InputPolicies, input_policy._first)
-    )
-    if used:
-        # the shapes as the library writes them, on numpy, under the names the code calls
-        calls = {"dsigmoid": ["sigmoid"], "psigmoid": ["sigmoid"], "pi": ["s", "z"]}
-        needed = sorted(set(used) | {c for t in used for c in calls.get(t, ())})
-        helpers.extend(inspect.getsource(mfn.FUNCTIONS[t]) for t in needed)
-        helpers.append(
-            "\n".join(f"def mf_{t}(x, *p):\n    return {mfn.FUNCTIONS[t].__name__}(NUMPY, x, *p)\n" for t in used)
-        )
-    for name, fn in dz.MATLAB_DEFUZZIFIERS.items():
-        if f"defuzz_{name}(" in gen.source:
-            if name in ("mom", "som", "lom"):
-                helpers.append(inspect.getsource(dz._max_set))
-            helpers.append(inspect.getsource(fn).replace(f"def {fn.__name__}(", f"def defuzz_{name}("))
-    if "probor_into(" in gen.source:
-        helpers.append(inspect.getsource(probor_into))
-    helpers.append(inspect.getsource(Workspace))
-    text = "\n".join(out) + "\n" + "\n\n".join(helpers)
-    body = gen.source.replace("def evaluate(X, OUT, ws):", "def _evaluate_chunk(X, OUT, ws):", 1)
-    body = body.replace("def evaluate_small(X, OUT, ws):", "def _evaluate_small(X, OUT, ws):", 1)
-    return text + "\n\n" + body + FRONT
+    for name in ("SHAPES", "NODE_OPS", "DEFUZZIFIERS", "OUTPUT_KINDS", "EXPR_OPS"):
+        out.append(f"{name} = {getattr(lowered, name)!r}")
+    out += ["", "", TABLES_CLASS, "", "", "TABLES = Tables("]
+    for name in lowered.Tables._fields:
+        out.append(f"    {name}={_literal(getattr(tables, name))},")
+    out.append(")")
+    interpreter = inspect.getsource(interpret_numpy)
+    interpreter = interpreter[interpreter.index(MARKER) + len(MARKER) :].strip("\n")
+    return "\n".join(out) + "\n\n\n" + "\n\n\n".join(_helpers(tables)) + "\n\n\n" + interpreter + "\n" + FRONT
+
+
+def module_source(rulebook, defuzz: str = "matlab") -> str:
+    """The module's text for a rulebook (``fuzzyc compile -o``); refuses exact mode where an
+    output has no closed form."""
+    plan = build_plan(rulebook)
+    tables = lowered.tables(plan, defuzz)
+    if np.any(tables.output_kind == lowered.ROWS):
+        raise ValueError(NOT_CLOSED_FORM)
+    return module_text(plan, tables, defuzz)

@@ -1,9 +1,9 @@
-"""Scratch buffers for generated code, reused across chunks and calls.
+"""Scratch buffers for the numpy interpreter, reused across chunks and calls.
 
 A fresh ``np.empty`` of a megabyte or more is served by ``mmap`` and handed back to the OS when
 freed, so every chunk paid page faults on every buffer: at 2048 rows the faults cost more than
 the arithmetic (the paper kernel ran at 0.85M instead of 1.8M evaluations/s). Buffers are keyed
-by name and shape, so each generated buffer keeps one home per chunk width.
+by name and shape, so each of the interpreter's buffers keeps one home per chunk width.
 """
 
 from __future__ import annotations
