@@ -4,9 +4,15 @@ the code ``fuzzyc compile -o`` embeds, with the tables as literals, in a standal
 
 Vectorised over rows: membership rows are evaluated one shape kind at a time (``membership_array``,
 stacked rows against column parameters), the antecedent DAG one (level, op) run at a time, unit
-strengths by one padded reduce, the sampled output set by one gather of the covering units per
-output, the defuzzifiers by ``defuzzify``; exact mode's closed form by one matrix product, its
-general case by ``exact_per_row`` (passed in as ``integrate``). No loop runs per row or per rule.
+strengths by one padded reduce, the sampled output set run by run of the grid (samples with the
+same covering units), the defuzzifiers by ``defuzzify``; exact mode's closed form by one matrix
+product, its general case by ``exact_per_row`` (passed in as ``integrate``). No loop runs per row
+or per rule.
+
+Up to ``SMALL`` rows numpy's per-call overhead (about 1.5 us) outweighs the arithmetic, so fewer,
+larger calls win: the rules as AND chains of atoms (where min-AND and max aggregation make
+that the same numbers) in one gather and two reductions instead of the DAG, and the output set
+by one gather of the covering units instead of the runs.
 
 Everything below the marker line uses only numpy and the names the standalone module defines
 before it (the shapes, ``NUMPY``, ``MATLAB_DEFUZZIFIERS``, the vocabularies of ``lowered``): the
@@ -19,7 +25,7 @@ import numpy as np
 
 from fuzzyc.compiler.defuzzify import MATLAB_DEFUZZIFIERS
 from fuzzyc.compiler.lowered import DEFUZZIFIERS, EXPR_OPS, NODE_OPS, OUTPUT_KINDS, SHAPES
-from fuzzyc.compiler.membership_array import FUNCTIONS, NUMPY
+from fuzzyc.compiler.membership_array import FUNCTIONS, NUMPY, triangle_strict
 
 # --- the interpreter (a standalone module embeds the text from here on) ---
 
@@ -30,6 +36,45 @@ def _rows(index):
     if len(index) and np.array_equal(index, np.arange(index[0], index[0] + len(index))):
         return slice(int(index[0]), int(index[0]) + len(index))
     return index
+
+
+SMALL = 384
+MAX_CHAINS = 256  # AND chains per antecedent in the small-batch form
+MAX_CHAIN_CELLS = 1 << 14  # [atom, chain, unit] cells of that form, past which the DAG runs
+
+
+def _chains(t, A, or_max):
+    """Each member root's AND chains of atoms (its disjunctive normal form: the planner factors
+    rules into OR nodes, which max over a unit's members absorbs again), or None where that is
+    not exact (NOT over a node, probabilistic OR) or too large."""
+    memo = {}
+
+    def chains(i):
+        if i < A:
+            return [(i,)]
+        if i not in memo:
+            op = NODE_OPS[int(t.node_op[i - A])]
+            if op == "not" or (op == "or" and not or_max):
+                raise LookupError
+            left, right = chains(int(t.node_a[i - A])), chains(int(t.node_b[i - A]))
+            found = [a + b for a in left for b in right] if op == "and" else left + right
+            if len(found) > MAX_CHAINS:
+                raise LookupError
+            memo[i] = found
+        return memo[i]
+
+    try:
+        return [[tuple(sorted(set(c))) for c in chains(int(root))] for root in t.member_root]
+    except LookupError:
+        return None
+
+
+def _gather(W, rows, ws, name):
+    """``W[rows]``: a view for a slice, else gathered into the scratch buffer ``name`` (no
+    allocation; mode "clip" because "raise" copies through a buffer of its own)."""
+    if isinstance(rows, slice):
+        return W[rows]
+    return np.take(W, rows, axis=0, out=ws(name, len(rows), W.shape[1]), mode="clip")
 
 
 def _probor_into(acc, other):
@@ -55,8 +100,14 @@ class Interpreter:
         self.A, self.n_work = A, A + M
         # membership rows, one stacked call per shape kind (points: one call per row)
         self.kinds, self.points = [], []
-        for code in sorted({int(s) for s in t.row_shape}):
-            rows = np.flatnonzero(t.row_shape == code)
+        p = t.row_params
+        strict = (t.row_shape == SHAPES.index("triangle")) & (p[:, 0] < p[:, 1]) & (p[:, 1] < p[:, 2])
+        if strict.any():
+            rows = np.flatnonzero(strict)
+            params = tuple(p[rows, k].reshape(-1, 1) for k in range(3))
+            self.kinds.append((_rows(rows), _rows(t.row_input[rows]), triangle_strict, params))
+        for code in sorted({int(s) for s in t.row_shape[~strict]}):
+            rows = np.flatnonzero((t.row_shape == code) & ~strict)
             if SHAPES[code] == "points":
                 for r in rows:
                     flat = t.row_params[r, : t.row_n_params[r]]
@@ -94,7 +145,33 @@ class Interpreter:
             scale[: last - first, u, 0] = t.member_weight[first:last]
         self.member_index = index
         self.member_scale = None if not np.any(scale[index != self.n_work] != 1.0) else scale
+        self.flat = None
+        if not self.and_prod and not self.add and U:
+            self.flat = self._flat(t, A)
         self.outputs = [self._output(o) for o in range(len(t.output_kind))]
+
+    def _flat(self, t, A):
+        """The small-batch form of the unit strengths: [atom, chain, unit] indices into the atom
+        rows (padding: a row of ones for short chains, a row of zeros for short units) and the
+        weights [chain, unit, 1]; None where the chains are not exact or too many."""
+        chains = _chains(t, A, not self.or_probor)
+        if chains is None:
+            return None
+        per_unit = [
+            [(c, float(t.member_weight[e])) for e in range(t.unit_members[u], t.unit_members[u + 1]) for c in chains[e]]
+            for u in range(self.n_units)
+        ]
+        arity = max(len(c) for slots in per_unit for c, _ in slots)
+        depth = max(len(slots) for slots in per_unit)
+        if arity * depth * self.n_units > MAX_CHAIN_CELLS:
+            return None
+        index = np.full((arity, depth, self.n_units), A, dtype=np.intp)  # row A: zeros
+        scale = np.zeros((depth, self.n_units, 1))
+        for u, slots in enumerate(per_unit):
+            for k, (c, wt) in enumerate(slots):
+                index[:, k, u] = list(c) + [A + 1] * (arity - len(c))  # row A + 1: ones
+                scale[k, u, 0] = wt
+        return index, None if not np.any(scale[index[0] != A] != 1.0) else scale
 
     def _output(self, o):
         t = self.t
@@ -105,7 +182,16 @@ class Interpreter:
             cover = np.ascontiguousarray(t.cover_unit[o, :, :depth].T)
             mu = np.ascontiguousarray(t.cover_mu[o, :, :depth].T).reshape(depth, -1, 1)
             grid = t.grid[o].copy()
-            return kind, o, (cover, mu, grid, np.ones_like(grid))
+            runs, k, S = [], 0, len(grid)
+            while k < S:  # runs of samples covered by the same units, each unit's memberships a column
+                j = k + 1
+                while j < S and np.array_equal(t.cover_unit[o, j], t.cover_unit[o, k]):
+                    j += 1
+                units = [int(u) for u in t.cover_unit[o, k] if u != self.n_units]
+                mus = [t.cover_mu[o, k:j, d].reshape(-1, 1).copy() for d in range(len(units))]
+                runs.append((k, j, units, mus))
+                k = j
+            return kind, o, (cover, mu, grid, np.ones_like(grid), runs)
         if kind == "sugeno":
             return kind, o, (units, t.unit_level_coef[units], t.unit_level_const[units].reshape(-1, 1))
         if kind == "bands":
@@ -136,8 +222,14 @@ class Interpreter:
         t = self.t
         B = X.shape[1]
         order = t.output_order
-        W = ws("W", self.n_work + 1, B)  # atoms, antecedent nodes, then a zero row
-        W[self.n_work] = 0.0
+        flat = self.flat if B <= SMALL else None
+        if flat is None:
+            W = ws("W", self.n_work + 1, B)  # atoms, antecedent nodes, then a zero row
+            W[self.n_work] = 0.0
+        else:
+            W = ws("WF", self.A + 2, B)  # atoms, then a row of zeros and a row of ones
+            W[self.A] = 0.0
+            W[self.A + 1] = 1.0
         MU = W if self.plain else ws("MU", self.n_rows, B)
         for rows, inputs, shape, params in self.kinds:
             MU[rows] = shape(NUMPY, X[inputs], *params)
@@ -150,53 +242,64 @@ class Interpreter:
             if len(self.negated):
                 V[self.negated] = 1.0 - V[self.negated]
             W[: self.A] = V
-        for start, stop, op, a, b in self.groups:
-            dst = W[start:stop]
-            if op == "not":
-                np.subtract(1.0, W[a], out=dst)
-            elif op == "max" or (op == "or" and not self.or_probor):
-                np.maximum(W[a], W[b], out=dst)
-            elif op == "or":
-                left, right = W[a], W[b]
-                np.add(left, right, out=dst)
-                np.subtract(dst, left * right, out=dst)
-            elif self.and_prod:
-                np.multiply(W[a], W[b], out=dst)
-            else:
-                np.minimum(W[a], W[b], out=dst)
         strength = ws("S", self.n_units + 1, B)  # unit strengths, then a zero row (the covers' padding)
         strength[self.n_units] = 0.0
-        if len(self.member_index) == 1 and self.member_scale is None:
-            np.take(W, self.member_index[0], axis=0, out=strength[: self.n_units])
-        elif self.n_units:
-            F = ws("F", *self.member_index.shape, B)  # [member slot, unit, B]
-            np.take(W, self.member_index, axis=0, out=F)
-            if self.member_scale is not None:
-                np.multiply(F, self.member_scale, out=F)
-            (np.add if self.add else np.maximum).reduce(F, axis=0, out=strength[: self.n_units])
+        if flat is not None:
+            index, scale = flat
+            FA = ws("FA", *index.shape, B)  # [atom, chain, unit, B]
+            np.take(W, index, axis=0, out=FA, mode="clip")
+            F = ws("FF", *index.shape[1:], B)
+            np.minimum.reduce(FA, axis=0, out=F)
+            if scale is not None:
+                np.multiply(F, scale, out=F)
+            np.maximum.reduce(F, axis=0, out=strength[: self.n_units])
+        else:
+            self._dag(W, strength, B, ws)
         for o in order:
             kind, _, data = self.outputs[o]
             getattr(self, "_" + kind)(o, data, X, OUT, strength, ws)
         return OUT
 
+    def _dag(self, W, strength, B, ws):
+        """Antecedent nodes level by level, then each unit's strength from its members."""
+        for start, stop, op, a, b in self.groups:
+            dst = W[start:stop]
+            left = _gather(W, a, ws, "G0")
+            if op == "not":
+                np.subtract(1.0, left, out=dst)
+                continue
+            right = _gather(W, b, ws, "G1")
+            if op == "max" or (op == "or" and not self.or_probor):
+                np.maximum(left, right, out=dst)
+            elif op == "or":
+                product = np.multiply(left, right, out=ws("T", stop - start, B))
+                np.add(left, right, out=dst)
+                np.subtract(dst, product, out=dst)
+            elif self.and_prod:
+                np.multiply(left, right, out=dst)
+            else:
+                np.minimum(left, right, out=dst)
+        if len(self.member_index) == 1 and self.member_scale is None:
+            np.take(W, self.member_index[0], axis=0, out=strength[: self.n_units], mode="clip")
+        elif self.n_units:
+            F = ws("F", *self.member_index.shape, B)  # [member slot, unit, B]
+            np.take(W, self.member_index, axis=0, out=F, mode="clip")
+            if self.member_scale is not None:
+                np.multiply(F, self.member_scale, out=F)
+            (np.add if self.add else np.maximum).reduce(F, axis=0, out=strength[: self.n_units])
+
     def _constant(self, o, units, X, OUT, strength, ws):
         OUT[o] = self.t.no_fire[o]
 
     def _grid(self, o, data, X, OUT, strength, ws):
-        cover, mu, grid, ones = data
+        cover, mu, grid, ones, runs = data
         B = X.shape[1]
-        H = ws("H", *cover.shape, B)  # [covering unit, sample, B]
-        np.take(strength, cover, axis=0, out=H)
-        (np.multiply if self.impl_prod else np.minimum)(H, mu, out=H)
         AGG = ws("AGG", len(grid), B)  # the aggregated output set on the grid
-        if len(H) == 1:
-            AGG[...] = H[0]
-        elif self.aggregation == 2:
-            AGG[...] = H[0]
-            for d in range(1, len(H)):
-                _probor_into(AGG, H[d])
+        implication = np.multiply if self.impl_prod else np.minimum
+        if B > SMALL:
+            self._grid_runs(runs, strength, AGG, implication, ws)
         else:
-            (np.add if self.aggregation == 1 else np.maximum).reduce(H, axis=0, out=AGG)
+            self._grid_cover(cover, mu, strength, AGG, implication, ws)
         name = DEFUZZIFIERS[self.defuzzifier]
         if name != "centroid":
             MATLAB_DEFUZZIFIERS[name](AGG, grid, self.t.no_fire[o], OUT[o])
@@ -206,6 +309,37 @@ class Interpreter:
         np.matmul(ones, AGG, out=ND[1])
         OUT[o] = self.t.no_fire[o]
         np.divide(ND[0], ND[1], out=OUT[o], where=ND[1] > 0.0)
+
+    def _grid_runs(self, runs, strength, AGG, implication, ws):
+        """The output set run by run: one broadcast operation per covering unit, no gather."""
+        widest = max([0] + [stop - start for start, stop, units, _ in runs if len(units) > 1])
+        T = ws("T", widest, AGG.shape[1]) if widest else None
+        for start, stop, units, mus in runs:
+            if not units:
+                AGG[start:stop] = 0.0
+                continue
+            implication(strength[units[0] : units[0] + 1], mus[0], out=AGG[start:stop])
+            for u, m in zip(units[1:], mus[1:]):
+                other = T[: stop - start]
+                implication(strength[u : u + 1], m, out=other)
+                if self.aggregation == 2:
+                    _probor_into(AGG[start:stop], other)
+                else:
+                    (np.add if self.aggregation == 1 else np.maximum)(AGG[start:stop], other, out=AGG[start:stop])
+
+    def _grid_cover(self, cover, mu, strength, AGG, implication, ws):
+        """The output set at every sample at once: the covering units' strengths gathered."""
+        H = ws("H", *cover.shape, AGG.shape[1])  # [covering unit, sample, B]
+        np.take(strength, cover, axis=0, out=H, mode="clip")
+        implication(H, mu, out=H)
+        if len(H) == 1:
+            AGG[...] = H[0]
+        elif self.aggregation == 2:
+            AGG[...] = H[0]
+            for d in range(1, len(H)):
+                _probor_into(AGG, H[d])
+        else:
+            (np.add if self.aggregation == 1 else np.maximum).reduce(H, axis=0, out=AGG)
 
     def _sugeno(self, o, data, X, OUT, strength, ws):
         units, coef, const = data

@@ -81,6 +81,11 @@ class Kernel:
 
             integrate = partial(_integrate, exact_per_row.tables(plan))
         self._interpret = Interpreter(tables, integrate)
+        # only far inputs (matlab policy) and shapes past triangles and trapezoids reach inf/0
+        # limits, where numpy would warn about values that stay right; errstate costs 4 us a call
+        self._errstate = any(i.policy == "matlab" for i in plan.inputs) or any(
+            r.shape.type not in ("triangle", "trapezoid") for r in plan.rows
+        )
         self._local = threading.local()  # one Workspace per thread: kernels may be shared
         self._names = tuple(i.name for i in plan.inputs)
         self._index = {n: k for k, n in enumerate(self._names)}
@@ -186,7 +191,10 @@ class Kernel:
         result = np.empty((B, self._n_out)) if self._n_out > 1 else np.empty(B)
         OUT = result.T if self._n_out > 1 else result.reshape(1, B)
         Xc, blank = self._prepare(X)
-        with np.errstate(all="ignore"):  # only far inputs reach inf/0 limits; values stay right
+        if self._errstate:
+            with np.errstate(all="ignore"):
+                self._run(Xc, OUT, B)
+        else:
             self._run(Xc, OUT, B)
         if blank is not None and blank.any():
             OUT[:, blank] = np.nan

@@ -68,6 +68,13 @@ def triangle(xp, x, a, b, c):
     return xp.where(x == b, 1.0, left + right)
 
 
+def triangle_strict(xp, x, a, b, c):
+    """``triangle`` where ``a < b < c``, to the bit (each side is the other's value or above 1
+    wherever that one applies), in a third of the operations: the numpy interpreter's form for
+    stacked rows, as the compiled loop's."""
+    return xp.maximum(xp.minimum((x - a) / (b - a), (c - x) / (c - b)), 0.0)
+
+
 def trapezoid(xp, x, a, b, c, d):
     y1 = xp.where(x >= b, 1.0, xp.where((a <= x) & (x < b), (x - a) / xp.safe(b - a), 0.0))
     y2 = xp.where(x <= c, 1.0, xp.where((c < x) & (x <= d), (d - x) / xp.safe(d - c), 0.0))
