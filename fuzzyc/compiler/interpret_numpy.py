@@ -148,7 +148,11 @@ class Interpreter:
         self.flat = None
         if not self.and_prod and not self.add and U:
             self.flat = self._flat(t, A)
-        self.outputs = [self._output(o) for o in range(len(t.output_kind))]
+        # per output in evaluation order: the method for its kind and what it reads
+        self.steps = []
+        for o in t.output_order:
+            kind, _, data = self._output(int(o))
+            self.steps.append((getattr(self, "_" + kind), int(o), data))
 
     def _flat(self, t, A):
         """The small-batch form of the unit strengths: [atom, chain, unit] indices into the atom
@@ -206,9 +210,17 @@ class Interpreter:
                 k = j
             b0, b1 = int(t.output_bands[o]), int(t.output_bands[o + 1])
             nb = b1 - b0
-            coef = np.ascontiguousarray(t.band_coef[b0:b1].transpose(1, 2, 0).reshape(2, 3 * nb))
-            band = (_rows(t.band_subset[b0:b1]), t.band_h0[b0:b1].reshape(-1, 1), t.band_width[b0:b1].reshape(-1, 1))
-            return kind, o, (units, n + p1 - p0, pairs, band, coef, float(t.band_center[o]))
+            coef = t.band_coef[b0:b1]
+            degree = 3 if np.any(coef[:, :, 2]) else (2 if np.any(coef[:, :, 1]) else 1)  # powers the bands need
+            coef = np.ascontiguousarray(coef[:, :, :degree].transpose(1, 2, 0).reshape(2, degree * nb))
+            h0, width = t.band_h0[b0:b1].reshape(-1, 1), t.band_width[b0:b1].reshape(-1, 1)
+            # (no offsets to take off, no widths to clip to: strengths are in [0, 1] already)
+            band = (
+                _rows(t.band_subset[b0:b1]),
+                h0 if np.any(h0) else None,
+                width if np.isfinite(width).any() else None,
+            )
+            return kind, o, (units, n + p1 - p0, pairs, band, coef, degree, float(t.band_center[o]))
         if kind == "expression":
             first, last = int(t.output_exprs[o]), int(t.output_exprs[o + 1])
             program = [
@@ -219,9 +231,7 @@ class Interpreter:
         return kind, o, units
 
     def __call__(self, X, OUT, ws):
-        t = self.t
         B = X.shape[1]
-        order = t.output_order
         flat = self.flat if B <= SMALL else None
         if flat is None:
             W = ws("W", self.n_work + 1, B)  # atoms, antecedent nodes, then a zero row
@@ -255,9 +265,8 @@ class Interpreter:
             np.maximum.reduce(F, axis=0, out=strength[: self.n_units])
         else:
             self._dag(W, strength, B, ws)
-        for o in order:
-            kind, _, data = self.outputs[o]
-            getattr(self, "_" + kind)(o, data, X, OUT, strength, ws)
+        for step, o, data in self.steps:
+            step(o, data, X, OUT, strength, ws)
         return OUT
 
     def _dag(self, W, strength, B, ws):
@@ -355,23 +364,32 @@ class Interpreter:
             np.divide(num, den, out=OUT[o], where=den != 0.0)
 
     def _bands(self, o, data, X, OUT, strength, ws):
-        units, n_sub, pairs, (subset, h0, width), coef, center = data
-        n = units.stop - units.start
-        SUB = ws("SUB", n_sub, X.shape[1])  # unit strengths, then min over overlapping subsets
+        units, n_sub, pairs, (subset, h0, width), coef, degree, center = data
+        n, B = units.stop - units.start, X.shape[1]
+        SUB = ws("SUB", n_sub, B)  # unit strengths, then min over overlapping subsets
         SUB[:n] = strength[units]
         for start, stop, left, right in pairs:
-            np.minimum(SUB[left], SUB[right], out=SUB[start:stop])
-        nb = len(h0)
+            np.minimum(_gather(SUB, left, ws, "G0"), _gather(SUB, right, ws, "G1"), out=SUB[start:stop])
+        nb = coef.shape[1] // degree
         if nb == 0:
             OUT[o] = self.t.no_fire[o]  # no term has any area in the range
             return
-        P = ws("P", 3 * nb, X.shape[1])  # band offsets v, then v^2, v^3
-        np.subtract(SUB[subset], h0, out=P[:nb])
-        np.maximum(P[:nb], 0.0, out=P[:nb])
-        np.minimum(P[:nb], width, out=P[:nb])
-        np.multiply(P[:nb], P[:nb], out=P[nb : 2 * nb])
-        np.multiply(P[nb : 2 * nb], P[:nb], out=P[2 * nb :])
-        ND = coef @ P  # [moment about the centre, area]
+        P = ws("P", degree * nb, B)  # band offsets v, then v^2, v^3
+        v = P[:nb]
+        if isinstance(subset, slice):
+            v[...] = SUB[subset]
+        else:
+            np.take(SUB, subset, axis=0, out=v, mode="clip")
+        if h0 is not None:
+            np.subtract(v, h0, out=v)
+            np.maximum(v, 0.0, out=v)
+        if width is not None:
+            np.minimum(v, width, out=v)
+        if degree >= 2:
+            np.multiply(v, v, out=P[nb : 2 * nb])
+        if degree >= 3:
+            np.multiply(P[nb : 2 * nb], v, out=P[2 * nb :])
+        ND = np.matmul(coef, P, out=ws("ND", 2, B))  # [moment about the centre, area]
         OUT[o] = self.t.no_fire[o]
         np.divide(ND[0], ND[1], out=OUT[o], where=ND[1] > 0.0)
         np.add(OUT[o], center, out=OUT[o], where=ND[1] > 0.0)
