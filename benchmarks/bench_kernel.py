@@ -70,7 +70,7 @@ KERNELS = (
     ("torch", "fuzzyc torch matlab"),
 )
 """The default kernel runs the fused loop (numba) where it covers the rulebook; ``jit=False`` is
-the generated numpy code alone, what ``fuzzyc compile -o`` writes."""
+the numpy interpreter over the rulebook's tables alone, what ``fuzzyc compile -o`` embeds."""
 
 
 def ours(kind: str):
