@@ -25,7 +25,7 @@ import numpy as np
 
 from fuzzyc.compiler.defuzzify import MATLAB_DEFUZZIFIERS
 from fuzzyc.compiler.lowered import DEFUZZIFIERS, EXPR_OPS, NODE_OPS, OUTPUT_KINDS, SHAPES
-from fuzzyc.compiler.membership_array import FUNCTIONS, NUMPY, triangle_strict
+from fuzzyc.compiler.membership_array import FUNCTIONS, NUMPY, triangles_strict
 
 # --- the interpreter (a standalone module embeds the text from here on) ---
 
@@ -102,10 +102,12 @@ class Interpreter:
         self.kinds, self.points = [], []
         p = t.row_params
         strict = (t.row_shape == SHAPES.index("triangle")) & (p[:, 0] < p[:, 1]) & (p[:, 1] < p[:, 2])
+        self.triangles = None
         if strict.any():
             rows = np.flatnonzero(strict)
-            params = tuple(p[rows, k].reshape(-1, 1) for k in range(3))
-            self.kinds.append((_rows(rows), _rows(t.row_input[rows]), triangle_strict, params))
+            a, b, c = (p[rows, k].reshape(-1, 1) for k in range(3))
+            inputs = np.concatenate([t.row_input[rows], t.row_input[rows]]).astype(np.intp)
+            self.triangles = (_rows(rows), inputs, np.concatenate([a, c]), np.concatenate([b - a, b - c]))
         for code in sorted({int(s) for s in t.row_shape[~strict]}):
             rows = np.flatnonzero((t.row_shape == code) & ~strict)
             if SHAPES[code] == "points":
@@ -241,6 +243,13 @@ class Interpreter:
             W[self.A] = 0.0
             W[self.A + 1] = 1.0
         MU = W if self.plain else ws("MU", self.n_rows, B)
+        if self.triangles is not None:
+            rows, inputs, shift, slope = self.triangles
+            x2 = np.take(X, inputs, axis=0, out=ws("LR", len(inputs), B), mode="clip")
+            if isinstance(rows, slice):
+                triangles_strict(x2, shift, slope, MU[rows])
+            else:
+                MU[rows] = triangles_strict(x2, shift, slope, x2[: len(inputs) // 2])
         for rows, inputs, shape, params in self.kinds:
             MU[rows] = shape(NUMPY, X[inputs], *params)
         for r, k, xs, ys in self.points:

@@ -68,11 +68,19 @@ def triangle(xp, x, a, b, c):
     return xp.where(x == b, 1.0, left + right)
 
 
-def triangle_strict(xp, x, a, b, c):
-    """``triangle`` where ``a < b < c``, to the bit (each side is the other's value or above 1
-    wherever that one applies), in a third of the operations: the numpy interpreter's form for
-    stacked rows, as the compiled loop's."""
-    return xp.maximum(xp.minimum((x - a) / (b - a), (c - x) / (c - b)), 0.0)
+def triangles_strict(x2, shift, slope, out):
+    """``triangle`` for n stacked rows with ``a < b < c``, in place on numpy arrays, to the bit:
+    ``max(min((x - a) / (b - a), (c - x) / (c - b)), 0)`` (each side is the other's value or
+    above 1 wherever that one applies), with ``(c - x) / (c - b)`` written ``(x - c) / (b - c)``
+    (negating both operands is exact), so both sides are one subtraction and one division over
+    ``x2`` [2n, B], each row's input twice. ``shift`` [2n, 1] is the rows' a then their c,
+    ``slope`` [2n, 1] their b - a then b - c; ``x2`` is overwritten, ``out`` [n, B] written. The
+    numpy interpreter's form, as the compiled loop's."""
+    n = len(x2) // 2
+    np.subtract(x2, shift, out=x2)
+    np.divide(x2, slope, out=x2)
+    np.minimum(x2[:n], x2[n:], out=x2[:n])
+    return np.maximum(x2[:n], 0.0, out=out)
 
 
 def trapezoid(xp, x, a, b, c, d):

@@ -115,7 +115,7 @@ def _helpers(tables) -> list[str]:
     )
     helpers.extend(inspect.getsource(mfn.FUNCTIONS[t]) for t in needed)
     if "triangle" in used:
-        helpers.append(inspect.getsource(mfn.triangle_strict))
+        helpers.append(inspect.getsource(mfn.triangles_strict))
     helpers.append("FUNCTIONS = {" + "".join(f"{t!r}: {mfn.FUNCTIONS[t].__name__}, " for t in used) + "}")
     name = lowered.DEFUZZIFIERS[int(tables.codes[5])]
     grid = np.any(tables.output_kind == lowered.GRID)
