@@ -74,7 +74,7 @@ def _gather(W, rows, ws, name):
     allocation; mode "clip" because "raise" copies through a buffer of its own)."""
     if isinstance(rows, slice):
         return W[rows]
-    return np.take(W, rows, axis=0, out=ws(name, len(rows), W.shape[1]), mode="clip")
+    return W.take(rows, axis=0, out=ws(name, len(rows), W.shape[1]), mode="clip")
 
 
 def _probor_into(acc, other):
@@ -245,7 +245,7 @@ class Interpreter:
         MU = W if self.plain else ws("MU", self.n_rows, B)
         if self.triangles is not None:
             rows, inputs, shift, slope = self.triangles
-            x2 = np.take(X, inputs, axis=0, out=ws("LR", len(inputs), B), mode="clip")
+            x2 = X.take(inputs, axis=0, out=ws("LR", len(inputs), B), mode="clip")
             if isinstance(rows, slice):
                 triangles_strict(x2, shift, slope, MU[rows])
             else:
@@ -266,7 +266,7 @@ class Interpreter:
         if flat is not None:
             index, scale = flat
             FA = ws("FA", *index.shape, B)  # [atom, chain, unit, B]
-            np.take(W, index, axis=0, out=FA, mode="clip")
+            W.take(index, axis=0, out=FA, mode="clip")
             F = ws("FF", *index.shape[1:], B)
             np.minimum.reduce(FA, axis=0, out=F)
             if scale is not None:
@@ -298,10 +298,10 @@ class Interpreter:
             else:
                 np.minimum(left, right, out=dst)
         if len(self.member_index) == 1 and self.member_scale is None:
-            np.take(W, self.member_index[0], axis=0, out=strength[: self.n_units], mode="clip")
+            W.take(self.member_index[0], axis=0, out=strength[: self.n_units], mode="clip")
         elif self.n_units:
             F = ws("F", *self.member_index.shape, B)  # [member slot, unit, B]
-            np.take(W, self.member_index, axis=0, out=F, mode="clip")
+            W.take(self.member_index, axis=0, out=F, mode="clip")
             if self.member_scale is not None:
                 np.multiply(F, self.member_scale, out=F)
             (np.add if self.add else np.maximum).reduce(F, axis=0, out=strength[: self.n_units])
@@ -348,7 +348,7 @@ class Interpreter:
     def _grid_cover(self, cover, mu, strength, AGG, implication, ws):
         """The output set at every sample at once: the covering units' strengths gathered."""
         H = ws("H", *cover.shape, AGG.shape[1])  # [covering unit, sample, B]
-        np.take(strength, cover, axis=0, out=H, mode="clip")
+        strength.take(cover, axis=0, out=H, mode="clip")
         implication(H, mu, out=H)
         if len(H) == 1:
             AGG[...] = H[0]
@@ -388,7 +388,7 @@ class Interpreter:
         if isinstance(subset, slice):
             v[...] = SUB[subset]
         else:
-            np.take(SUB, subset, axis=0, out=v, mode="clip")
+            SUB.take(subset, axis=0, out=v, mode="clip")
         if h0 is not None:
             np.subtract(v, h0, out=v)
             np.maximum(v, 0.0, out=v)
@@ -400,8 +400,9 @@ class Interpreter:
             np.multiply(P[nb : 2 * nb], v, out=P[2 * nb :])
         ND = np.matmul(coef, P, out=ws("ND", 2, B))  # [moment about the centre, area]
         OUT[o] = self.t.no_fire[o]
-        np.divide(ND[0], ND[1], out=OUT[o], where=ND[1] > 0.0)
-        np.add(OUT[o], center, out=OUT[o], where=ND[1] > 0.0)
+        fired = ND[1] > 0.0
+        np.divide(ND[0], ND[1], out=OUT[o], where=fired)
+        np.add(OUT[o], center, out=OUT[o], where=fired)
 
     def _rows(self, o, units, X, OUT, strength, ws):
         if self.integrate is None:
