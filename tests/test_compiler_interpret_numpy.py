@@ -106,3 +106,9 @@ def test_exact_mode_without_a_closed_form_is_refused_by_the_standalone_module():
     )
     with pytest.raises(ValueError, match="closed form"):
         module_source(rb, "exact")
+    k = fuzzyc.compile(rb, defuzz="exact")
+    namespace = {}
+    exec(k.source, namespace)  # the kernel's text still shows it all, and says what it cannot do
+    with pytest.raises(ValueError, match="no per-row integration for exact mode"):
+        namespace["evaluate"](np.array([[0.1, 0.0, 3.0]]))
+    assert np.isfinite(k(np.array([[0.1, 0.0, 3.0]]))).all()

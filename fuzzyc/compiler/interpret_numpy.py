@@ -153,7 +153,7 @@ class Interpreter:
         # per output in evaluation order: the method for its kind and what it reads
         self.steps = []
         for o in t.output_order:
-            kind, _, data = self._output(int(o))
+            kind, data = self._output(int(o))
             self.steps.append((getattr(self, "_" + kind), int(o), data))
 
     def _flat(self, t, A):
@@ -197,9 +197,9 @@ class Interpreter:
                 mus = [t.cover_mu[o, k:j, d].reshape(-1, 1).copy() for d in range(len(units))]
                 runs.append((k, j, units, mus))
                 k = j
-            return kind, o, (cover, mu, grid, np.ones_like(grid), runs)
+            return kind, (cover, mu, grid, np.ones_like(grid), runs)
         if kind == "sugeno":
-            return kind, o, (units, t.unit_level_coef[units], t.unit_level_const[units].reshape(-1, 1))
+            return kind, (units, t.unit_level_coef[units], t.unit_level_const[units].reshape(-1, 1))
         if kind == "bands":
             n = units.stop - units.start
             p0, p1 = int(t.output_pairs[o]), int(t.output_pairs[o + 1])
@@ -222,15 +222,15 @@ class Interpreter:
                 h0 if np.any(h0) else None,
                 width if np.isfinite(width).any() else None,
             )
-            return kind, o, (units, n + p1 - p0, pairs, band, coef, degree, float(t.band_center[o]))
+            return kind, (units, n + p1 - p0, pairs, band, coef, degree, float(t.band_center[o]))
         if kind == "expression":
             first, last = int(t.output_exprs[o]), int(t.output_exprs[o + 1])
             program = [
                 (EXPR_OPS[int(t.expr_op[k])], *(int(a) for a in t.expr_arg[k]), float(t.expr_value[k]))
                 for k in range(first, last)
             ]
-            return kind, o, (first, program)
-        return kind, o, units
+            return kind, (first, program)
+        return kind, units
 
     def __call__(self, X, OUT, ws):
         B = X.shape[1]
