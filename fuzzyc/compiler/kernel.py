@@ -224,6 +224,9 @@ class Kernel:
 
     def _run(self, Xc, OUT, B):
         ws = self._workspace()
+        if B <= CHUNK:
+            self._interpret(Xc, OUT, ws)
+            return
         for start in range(0, B, CHUNK):
             stop = min(start + CHUNK, B)
             self._interpret(Xc[:, start:stop], OUT[:, start:stop], ws)
