@@ -37,7 +37,7 @@ class NumpyOps:
     @staticmethod
     def clip(x, lo, hi):
         # C order whatever x's: the inputs [n, B] arrive as a transposed [B, n] array, and the
-        # generated code reads each input's row
+        # interpreter reads each input's row
         # (in place where hi broadcasts into y: a scalar, or lo's shape; broadcast_shapes costs 3 us)
         y = np.maximum(x, lo, order="C")
         if type(y) is np.ndarray and (np.ndim(hi) == 0 or np.shape(hi) == np.shape(lo)):
@@ -66,6 +66,21 @@ def triangle(xp, x, a, b, c):
     left = xp.where((a < x) & (x < b), (x - a) / xp.safe(b - a), 0.0)
     right = xp.where((b < x) & (x < c), (c - x) / xp.safe(c - b), 0.0)
     return xp.where(x == b, 1.0, left + right)
+
+
+def triangles_strict(x2, shift, slope, out):
+    """``triangle`` for n stacked rows with ``a < b < c``, in place on numpy arrays, to the bit:
+    ``max(min((x - a) / (b - a), (c - x) / (c - b)), 0)`` (each side is the other's value or
+    above 1 wherever that one applies), with ``(c - x) / (c - b)`` written ``(x - c) / (b - c)``
+    (negating both operands is exact), so both sides are one subtraction and one division over
+    ``x2`` [2n, B], each row's input twice. ``shift`` [2n, 1] is the rows' a then their c,
+    ``slope`` [2n, 1] their b - a then b - c; ``x2`` is overwritten, ``out`` [n, B] written. The
+    numpy interpreter's form, as the compiled loop's."""
+    n = len(x2) // 2
+    np.subtract(x2, shift, out=x2)
+    np.divide(x2, slope, out=x2)
+    np.minimum(x2[:n], x2[n:], out=x2[:n])
+    return np.maximum(x2[:n], 0.0, out=out)
 
 
 def trapezoid(xp, x, a, b, c, d):

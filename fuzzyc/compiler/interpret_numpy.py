@@ -1,0 +1,444 @@
+"""The vectorised numpy interpreter over the lowered tables (``lowered.Tables``): the kernel's
+path without numba (``jit=False``) and for every rulebook the compiled loop does not cover, and
+the code ``fuzzyc compile -o`` embeds, with the tables as literals, in a standalone module.
+
+Vectorised over rows: membership rows are evaluated one shape kind at a time (``membership_array``,
+stacked rows against column parameters), the antecedent DAG one (level, op) run at a time, unit
+strengths by one padded reduce, the sampled output set run by run of the grid (samples with the
+same covering units), the defuzzifiers by ``defuzzify``; exact mode's closed form by one matrix
+product, its general case by ``exact_per_row`` (passed in as ``integrate``). No loop runs per row
+or per rule.
+
+Up to ``SMALL`` rows numpy's per-call overhead (about 1.5 us) outweighs the arithmetic, so fewer,
+larger calls win: the rules as AND chains of atoms (where min-AND and max aggregation make
+that the same numbers) in one gather and two reductions instead of the DAG, and the output set
+by one gather of the covering units instead of the runs.
+
+Everything below the marker line uses only numpy and the names the standalone module defines
+before it (the shapes, ``NUMPY``, ``MATLAB_DEFUZZIFIERS``, the vocabularies of ``lowered``): the
+module copies that text as it is.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fuzzyc.compiler.defuzzify import MATLAB_DEFUZZIFIERS
+from fuzzyc.compiler.lowered import DEFUZZIFIERS, EXPR_OPS, NODE_OPS, OUTPUT_KINDS, SHAPES
+from fuzzyc.compiler.membership_array import FUNCTIONS, NUMPY, triangles_strict
+
+# --- the interpreter (a standalone module embeds the text from here on) ---
+
+
+def _rows(index):
+    """``index`` as a slice where it is a run (a view, no gather), else as it is."""
+    index = np.asarray(index, dtype=np.intp)
+    if len(index) and np.array_equal(index, np.arange(index[0], index[0] + len(index))):
+        return slice(int(index[0]), int(index[0]) + len(index))
+    return index
+
+
+SMALL = 384
+MAX_CHAINS = 256  # AND chains per antecedent in the small-batch form
+MAX_CHAIN_CELLS = 1 << 14  # [atom, chain, unit] cells of that form, past which the DAG runs
+
+
+def _chains(t, A, or_max):
+    """Each member root's AND chains of atoms (its disjunctive normal form: the planner factors
+    rules into OR nodes, which max over a unit's members absorbs again), or None where that is
+    not exact (NOT over a node, probabilistic OR) or too large."""
+    memo = {}
+
+    def chains(i):
+        if i < A:
+            return [(i,)]
+        if i not in memo:
+            op = NODE_OPS[int(t.node_op[i - A])]
+            if op == "not" or (op == "or" and not or_max):
+                raise LookupError
+            left, right = chains(int(t.node_a[i - A])), chains(int(t.node_b[i - A]))
+            found = [a + b for a in left for b in right] if op == "and" else left + right
+            if len(found) > MAX_CHAINS:
+                raise LookupError
+            memo[i] = found
+        return memo[i]
+
+    try:
+        return [[tuple(sorted(set(c))) for c in chains(int(root))] for root in t.member_root]
+    except LookupError:
+        return None
+
+
+def _gather(W, rows, ws, name):
+    """``W[rows]``: a view for a slice, else gathered into the scratch buffer ``name`` (no
+    allocation; mode "clip" because "raise" copies through a buffer of its own)."""
+    if isinstance(rows, slice):
+        return W[rows]
+    return W.take(rows, axis=0, out=ws(name, len(rows), W.shape[1]), mode="clip")
+
+
+def _probor_into(acc, other):
+    """acc <- acc + other - acc * other (probabilistic OR), in place."""
+    prod = acc * other
+    np.add(acc, other, out=acc)
+    np.subtract(acc, prod, out=acc)
+
+
+class Interpreter:
+    """``Interpreter(tables, integrate)(X, OUT, ws)``: X [n_inputs, B] after the input policies,
+    OUT [n_outputs, B] written, ``ws(name, *shape)`` scratch buffers (a ``Workspace``: fresh
+    megabyte buffers per chunk cost more in page faults than the arithmetic). ``integrate(o, S,
+    out)`` is exact mode's general case (``exact_per_row``) for output ``o`` from its unit
+    strengths S; None where the tables have no such output. Built once per kernel: the
+    constructor turns the tables into the index arrays each call uses."""
+
+    def __init__(self, t, integrate=None):
+        self.t, self.integrate = t, integrate
+        codes = [int(c) for c in t.codes]
+        self.and_prod, self.or_probor, self.impl_prod, self.aggregation, self.add, self.defuzzifier = codes
+        self.n_rows, A, M = len(t.row_input), len(t.atom_row), len(t.node_op)
+        self.A, self.n_work = A, A + M
+        # membership rows, one stacked call per shape kind (points: one call per row)
+        self.kinds, self.points = [], []
+        p = t.row_params
+        strict = (t.row_shape == SHAPES.index("triangle")) & (p[:, 0] < p[:, 1]) & (p[:, 1] < p[:, 2])
+        self.triangles = None
+        if strict.any():
+            rows = np.flatnonzero(strict)
+            a, b, c = (p[rows, k].reshape(-1, 1) for k in range(3))
+            inputs = np.concatenate([t.row_input[rows], t.row_input[rows]]).astype(np.intp)
+            self.triangles = (_rows(rows), inputs, np.concatenate([a, c]), np.concatenate([b - a, b - c]))
+        for code in sorted({int(s) for s in t.row_shape[~strict]}):
+            rows = np.flatnonzero((t.row_shape == code) & ~strict)
+            if SHAPES[code] == "points":
+                for r in rows:
+                    flat = t.row_params[r, : t.row_n_params[r]]
+                    self.points.append((int(r), int(t.row_input[r]), flat[0::2].copy(), flat[1::2].copy()))
+                continue
+            params = tuple(t.row_params[rows, k].reshape(-1, 1) for k in range(int(t.row_n_params[rows[0]])))
+            self.kinds.append((_rows(rows), _rows(t.row_input[rows]), FUNCTIONS[SHAPES[code]], params))
+        # atoms: the rows themselves where no hedge or negation changes them (then written in place)
+        self.plain = A == self.n_rows and np.array_equal(t.atom_row, np.arange(A))
+        self.plain = self.plain and not np.any(t.atom_power != 1.0) and not np.any(t.atom_negated)
+        self.atom_row = _rows(t.atom_row)
+        self.powered = np.flatnonzero(t.atom_power != 1.0)
+        self.power = t.atom_power[self.powered].reshape(-1, 1)
+        self.negated = np.flatnonzero(t.atom_negated)
+        # antecedent nodes: runs of one (level, op), each one stacked operation
+        self.groups = []
+        k = 0
+        while k < M:
+            j = k
+            while j < M and t.node_level[j] == t.node_level[k] and t.node_op[j] == t.node_op[k]:
+                j += 1
+            op = NODE_OPS[int(t.node_op[k])]
+            self.groups.append((A + k, A + j, op, _rows(t.node_a[k:j]), _rows(t.node_b[k:j]) if op != "not" else None))
+            k = j
+        # unit strengths: members padded to the largest unit with the zero row after the work rows
+        U = len(t.unit_members) - 1
+        self.n_units = U
+        sizes = np.diff(t.unit_members)
+        depth = int(sizes.max()) if U else 0
+        index = np.full((depth, U), self.n_work, dtype=np.intp)
+        scale = np.zeros((depth, U, 1))
+        for u in range(U):
+            first, last = t.unit_members[u], t.unit_members[u + 1]
+            index[: last - first, u] = t.member_root[first:last]
+            scale[: last - first, u, 0] = t.member_weight[first:last]
+        self.member_index = index
+        self.member_scale = None if not np.any(scale[index != self.n_work] != 1.0) else scale
+        self.flat = None
+        if not self.and_prod and not self.add and U:
+            self.flat = self._flat(t, A)
+        # per output in evaluation order: the method for its kind and what it reads
+        self.steps = []
+        for o in t.output_order:
+            kind, data = self._output(int(o))
+            self.steps.append((getattr(self, "_" + kind), int(o), data))
+
+    def _flat(self, t, A):
+        """The small-batch form of the unit strengths: [atom, chain, unit] indices into the atom
+        rows (padding: a row of ones for short chains, a row of zeros for short units) and the
+        weights [chain, unit, 1]; None where the chains are not exact or too many."""
+        chains = _chains(t, A, not self.or_probor)
+        if chains is None:
+            return None
+        per_unit = [
+            [(c, float(t.member_weight[e])) for e in range(t.unit_members[u], t.unit_members[u + 1]) for c in chains[e]]
+            for u in range(self.n_units)
+        ]
+        arity = max(len(c) for slots in per_unit for c, _ in slots)
+        depth = max(len(slots) for slots in per_unit)
+        if arity * depth * self.n_units > MAX_CHAIN_CELLS:
+            return None
+        index = np.full((arity, depth, self.n_units), A, dtype=np.intp)  # row A: zeros
+        scale = np.zeros((depth, self.n_units, 1))
+        for u, slots in enumerate(per_unit):
+            for k, (c, wt) in enumerate(slots):
+                index[:, k, u] = list(c) + [A + 1] * (arity - len(c))  # row A + 1: ones
+                scale[k, u, 0] = wt
+        return index, None if not np.any(scale[index[0] != A] != 1.0) else scale
+
+    def _output(self, o):
+        t = self.t
+        kind = OUTPUT_KINDS[int(t.output_kind[o])]
+        units = slice(int(t.output_units[o]), int(t.output_units[o + 1]))
+        if kind == "grid":
+            depth = max(1, int((t.cover_unit[o] != self.n_units).sum(axis=1).max()))
+            cover = np.ascontiguousarray(t.cover_unit[o, :, :depth].T)
+            mu = np.ascontiguousarray(t.cover_mu[o, :, :depth].T).reshape(depth, -1, 1)
+            grid = t.grid[o].copy()
+            runs, k, S = [], 0, len(grid)
+            while k < S:  # runs of samples covered by the same units, each unit's memberships a column
+                j = k + 1
+                while j < S and np.array_equal(t.cover_unit[o, j], t.cover_unit[o, k]):
+                    j += 1
+                units = [int(u) for u in t.cover_unit[o, k] if u != self.n_units]
+                mus = [t.cover_mu[o, k:j, d].reshape(-1, 1).copy() for d in range(len(units))]
+                runs.append((k, j, units, mus))
+                k = j
+            return kind, (cover, mu, grid, np.ones_like(grid), runs)
+        if kind == "sugeno":
+            return kind, (units, t.unit_level_coef[units], t.unit_level_const[units].reshape(-1, 1))
+        if kind == "bands":
+            n = units.stop - units.start
+            p0, p1 = int(t.output_pairs[o]), int(t.output_pairs[o + 1])
+            pairs, k = [], p0
+            while k < p1:  # one stacked minimum per run of pairs that reads no pair of the run
+                j = k + 1
+                while j < p1 and t.pair_left[j] < n + k - p0 and t.pair_right[j] < n + k - p0:
+                    j += 1
+                pairs.append((n + k - p0, n + j - p0, _rows(t.pair_left[k:j]), _rows(t.pair_right[k:j])))
+                k = j
+            b0, b1 = int(t.output_bands[o]), int(t.output_bands[o + 1])
+            nb = b1 - b0
+            coef = t.band_coef[b0:b1]
+            degree = 3 if np.any(coef[:, :, 2]) else (2 if np.any(coef[:, :, 1]) else 1)  # powers the bands need
+            coef = np.ascontiguousarray(coef[:, :, :degree].transpose(1, 2, 0).reshape(2, degree * nb))
+            h0, width = t.band_h0[b0:b1].reshape(-1, 1), t.band_width[b0:b1].reshape(-1, 1)
+            # (no offsets to take off, no widths to clip to: strengths are in [0, 1] already)
+            band = (
+                _rows(t.band_subset[b0:b1]),
+                h0 if np.any(h0) else None,
+                width if np.isfinite(width).any() else None,
+            )
+            return kind, (units, n + p1 - p0, pairs, band, coef, degree, float(t.band_center[o]))
+        if kind == "expression":
+            first, last = int(t.output_exprs[o]), int(t.output_exprs[o + 1])
+            program = [
+                (EXPR_OPS[int(t.expr_op[k])], *(int(a) for a in t.expr_arg[k]), float(t.expr_value[k]))
+                for k in range(first, last)
+            ]
+            return kind, (first, program)
+        return kind, units
+
+    def __call__(self, X, OUT, ws):
+        B = X.shape[1]
+        flat = self.flat if B <= SMALL else None
+        if flat is None:
+            W = ws("W", self.n_work + 1, B)  # atoms, antecedent nodes, then a zero row
+            W[self.n_work] = 0.0
+        else:
+            W = ws("WF", self.A + 2, B)  # atoms, then a row of zeros and a row of ones
+            W[self.A] = 0.0
+            W[self.A + 1] = 1.0
+        MU = W if self.plain else ws("MU", self.n_rows, B)
+        if self.triangles is not None:
+            rows, inputs, shift, slope = self.triangles
+            x2 = X.take(inputs, axis=0, out=ws("LR", len(inputs), B), mode="clip")
+            if isinstance(rows, slice):
+                triangles_strict(x2, shift, slope, MU[rows])
+            else:
+                MU[rows] = triangles_strict(x2, shift, slope, x2[: len(inputs) // 2])
+        for rows, inputs, shape, params in self.kinds:
+            MU[rows] = shape(NUMPY, X[inputs], *params)
+        for r, k, xs, ys in self.points:
+            MU[r] = np.interp(X[k], xs, ys)
+        if not self.plain:
+            V = MU[self.atom_row]
+            if len(self.powered):
+                V[self.powered] = V[self.powered] ** self.power
+            if len(self.negated):
+                V[self.negated] = 1.0 - V[self.negated]
+            W[: self.A] = V
+        strength = ws("S", self.n_units + 1, B)  # unit strengths, then a zero row (the covers' padding)
+        strength[self.n_units] = 0.0
+        if flat is not None:
+            index, scale = flat
+            FA = ws("FA", *index.shape, B)  # [atom, chain, unit, B]
+            W.take(index, axis=0, out=FA, mode="clip")
+            F = ws("FF", *index.shape[1:], B)
+            np.minimum.reduce(FA, axis=0, out=F)
+            if scale is not None:
+                np.multiply(F, scale, out=F)
+            np.maximum.reduce(F, axis=0, out=strength[: self.n_units])
+        else:
+            self._dag(W, strength, B, ws)
+        for step, o, data in self.steps:
+            step(o, data, X, OUT, strength, ws)
+        return OUT
+
+    def _dag(self, W, strength, B, ws):
+        """Antecedent nodes level by level, then each unit's strength from its members."""
+        for start, stop, op, a, b in self.groups:
+            dst = W[start:stop]
+            left = _gather(W, a, ws, "G0")
+            if op == "not":
+                np.subtract(1.0, left, out=dst)
+                continue
+            right = _gather(W, b, ws, "G1")
+            if op == "max" or (op == "or" and not self.or_probor):
+                np.maximum(left, right, out=dst)
+            elif op == "or":
+                product = np.multiply(left, right, out=ws("T", stop - start, B))
+                np.add(left, right, out=dst)
+                np.subtract(dst, product, out=dst)
+            elif self.and_prod:
+                np.multiply(left, right, out=dst)
+            else:
+                np.minimum(left, right, out=dst)
+        if len(self.member_index) == 1 and self.member_scale is None:
+            W.take(self.member_index[0], axis=0, out=strength[: self.n_units], mode="clip")
+        elif self.n_units:
+            F = ws("F", *self.member_index.shape, B)  # [member slot, unit, B]
+            W.take(self.member_index, axis=0, out=F, mode="clip")
+            if self.member_scale is not None:
+                np.multiply(F, self.member_scale, out=F)
+            (np.add if self.add else np.maximum).reduce(F, axis=0, out=strength[: self.n_units])
+
+    def _constant(self, o, units, X, OUT, strength, ws):
+        OUT[o] = self.t.no_fire[o]
+
+    def _grid(self, o, data, X, OUT, strength, ws):
+        cover, mu, grid, ones, runs = data
+        B = X.shape[1]
+        AGG = ws("AGG", len(grid), B)  # the aggregated output set on the grid
+        implication = np.multiply if self.impl_prod else np.minimum
+        if B > SMALL:
+            self._grid_runs(runs, strength, AGG, implication, ws)
+        else:
+            self._grid_cover(cover, mu, strength, AGG, implication, ws)
+        name = DEFUZZIFIERS[self.defuzzifier]
+        if name != "centroid":
+            MATLAB_DEFUZZIFIERS[name](AGG, grid, self.t.no_fire[o], OUT[o])
+            return
+        ND = ws("ND", 2, B)  # two matrix-vector products beat one [2, S] @ [S, B] and a column sum
+        np.matmul(grid, AGG, out=ND[0])
+        np.matmul(ones, AGG, out=ND[1])
+        OUT[o] = self.t.no_fire[o]
+        np.divide(ND[0], ND[1], out=OUT[o], where=ND[1] > 0.0)
+
+    def _grid_runs(self, runs, strength, AGG, implication, ws):
+        """The output set run by run: one broadcast operation per covering unit, no gather."""
+        widest = max([0] + [stop - start for start, stop, units, _ in runs if len(units) > 1])
+        T = ws("T", widest, AGG.shape[1]) if widest else None
+        for start, stop, units, mus in runs:
+            if not units:
+                AGG[start:stop] = 0.0
+                continue
+            implication(strength[units[0] : units[0] + 1], mus[0], out=AGG[start:stop])
+            for u, m in zip(units[1:], mus[1:]):
+                other = T[: stop - start]
+                implication(strength[u : u + 1], m, out=other)
+                if self.aggregation == 2:
+                    _probor_into(AGG[start:stop], other)
+                else:
+                    (np.add if self.aggregation == 1 else np.maximum)(AGG[start:stop], other, out=AGG[start:stop])
+
+    def _grid_cover(self, cover, mu, strength, AGG, implication, ws):
+        """The output set at every sample at once: the covering units' strengths gathered."""
+        H = ws("H", *cover.shape, AGG.shape[1])  # [covering unit, sample, B]
+        strength.take(cover, axis=0, out=H, mode="clip")
+        implication(H, mu, out=H)
+        if len(H) == 1:
+            AGG[...] = H[0]
+        elif self.aggregation == 2:
+            AGG[...] = H[0]
+            for d in range(1, len(H)):
+                _probor_into(AGG, H[d])
+        else:
+            (np.add if self.aggregation == 1 else np.maximum).reduce(H, axis=0, out=AGG)
+
+    def _sugeno(self, o, data, X, OUT, strength, ws):
+        units, coef, const = data
+        S = strength[units]
+        Z = coef @ X
+        np.add(Z, const, out=Z)  # each term's output level
+        np.multiply(S, Z, out=Z)
+        num, den = Z.sum(axis=0), S.sum(axis=0)
+        OUT[o] = self.t.no_fire[o]
+        if DEFUZZIFIERS[self.defuzzifier] == "wtsum":
+            np.copyto(OUT[o], num, where=den != 0.0)
+        else:
+            np.divide(num, den, out=OUT[o], where=den != 0.0)
+
+    def _bands(self, o, data, X, OUT, strength, ws):
+        units, n_sub, pairs, (subset, h0, width), coef, degree, center = data
+        n, B = units.stop - units.start, X.shape[1]
+        SUB = ws("SUB", n_sub, B)  # unit strengths, then min over overlapping subsets
+        SUB[:n] = strength[units]
+        for start, stop, left, right in pairs:
+            np.minimum(_gather(SUB, left, ws, "G0"), _gather(SUB, right, ws, "G1"), out=SUB[start:stop])
+        nb = coef.shape[1] // degree
+        if nb == 0:
+            OUT[o] = self.t.no_fire[o]  # no term has any area in the range
+            return
+        P = ws("P", degree * nb, B)  # band offsets v, then v^2, v^3
+        v = P[:nb]
+        if isinstance(subset, slice):
+            v[...] = SUB[subset]
+        else:
+            SUB.take(subset, axis=0, out=v, mode="clip")
+        if h0 is not None:
+            np.subtract(v, h0, out=v)
+            np.maximum(v, 0.0, out=v)
+        if width is not None:
+            np.minimum(v, width, out=v)
+        if degree >= 2:
+            np.multiply(v, v, out=P[nb : 2 * nb])
+        if degree >= 3:
+            np.multiply(P[nb : 2 * nb], v, out=P[2 * nb :])
+        ND = np.matmul(coef, P, out=ws("ND", 2, B))  # [moment about the centre, area]
+        OUT[o] = self.t.no_fire[o]
+        fired = ND[1] > 0.0
+        np.divide(ND[0], ND[1], out=OUT[o], where=fired)
+        np.add(OUT[o], center, out=OUT[o], where=fired)
+
+    def _rows(self, o, units, X, OUT, strength, ws):
+        if self.integrate is None:
+            raise ValueError("this module has no per-row integration for exact mode; use defuzz='matlab'")
+        self.integrate(o, strength[units], OUT[o])
+
+    def _expression(self, o, data, X, OUT, strength, ws):
+        first, program = data
+        values = []
+        for op, a, b, c, number in program:
+            if op == "number":
+                v = number
+            elif op == "input":
+                v = X[a]
+            elif op == "output":
+                v = OUT[a]
+            else:
+                a, b, c = (values[i - first] if i >= 0 else None for i in (a, b, c))
+                v = _EXPRESSION_OPS[op](a, b, c)
+            values.append(v)
+        OUT[o] = values[-1]
+
+
+_EXPRESSION_OPS = {
+    "negate": lambda a, b, c: -a,
+    "+": lambda a, b, c: a + b,
+    "-": lambda a, b, c: a - b,
+    "*": lambda a, b, c: a * b,
+    "/": lambda a, b, c: a / b,
+    "^": lambda a, b, c: a**b,
+    "abs": lambda a, b, c: np.abs(a),
+    "sqrt": lambda a, b, c: np.sqrt(a),
+    "exp": lambda a, b, c: np.exp(a),
+    "log": lambda a, b, c: np.log(a),
+    "tanh": lambda a, b, c: np.tanh(a),
+    "min": lambda a, b, c: np.minimum(a, b),
+    "max": lambda a, b, c: np.maximum(a, b),
+    "clip": lambda a, b, c: np.minimum(np.maximum(a, b), c),
+}
