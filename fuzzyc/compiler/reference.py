@@ -108,7 +108,10 @@ def membership(t: str, p: list[float], x: float) -> float:
             if xs[i] <= x <= xs[i + 1]:
                 if xs[i + 1] == xs[i]:
                     return ys[i + 1]
-                return ys[i] + (ys[i + 1] - ys[i]) * (x - xs[i]) / (xs[i + 1] - xs[i])
+                # a convex combination, t clamped: never outside [y_i, y_i+1] (the difference form
+                # rounded to -1e-16 at a breakpoint whose y is 0)
+                t = min(1.0, (x - xs[i]) / (xs[i + 1] - xs[i]))
+                return (1.0 - t) * ys[i] + t * ys[i + 1]
     raise ValueError(t)
 
 
