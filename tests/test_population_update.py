@@ -67,9 +67,9 @@ def float64():
     torch.set_default_dtype(previous)
 
 
-def follow(make, updates, dtype=torch.float32) -> float:
+def follow(make, updates, dtype=torch.float32, update="torch") -> float:
     config = make(seed=3)
-    ref, pop = make_agent(config, OBS, ACT), BatchedDDPG(OBS, ACT, [config])
+    ref, pop = make_agent(config, OBS, ACT), BatchedDDPG(OBS, ACT, [config], update=update)
     assert max_difference(ref, pop) == 0.0  # the same initial networks, from the seed
     rng = np.random.default_rng(0)
     for _ in range(updates):
@@ -79,12 +79,13 @@ def follow(make, updates, dtype=torch.float32) -> float:
     return max_difference(ref, pop)
 
 
+@pytest.mark.parametrize("update", ["torch", "numba"])
 @pytest.mark.parametrize("make, updates", [(matlab, 2000), (concat, 300)], ids=["two_path", "concat"])
-def test_population_of_one_is_todays_ddpg_in_float64(float64, make, updates):
-    """The same maths as autograd's: in float64 the two stay within a few ulps for 2000 updates
-    (measured 5.6e-16), where a wrong gradient (a missing L2 term, a clip on the wrong segment)
-    puts them 1e-3 apart within 100."""
-    assert follow(make, updates, torch.float64) < 1e-12
+def test_population_of_one_is_todays_ddpg_in_float64(float64, make, updates, update):
+    """The same maths as autograd's, for both updates: in float64 each stays within a few ulps for
+    2000 updates (measured 5.6e-16), where a wrong gradient (a missing L2 term, a clip on the wrong
+    segment) puts them 1e-3 apart within 100."""
+    assert follow(make, updates, torch.float64, update) < 1e-12
 
 
 @pytest.mark.slow
@@ -124,7 +125,10 @@ def test_an_agent_computes_the_same_bits_alone_and_among_five_others():
                l2=1e-4 * s, grad_clip=0.5 + s)
         for s in range(6)
     ]  # fmt: skip
-    alone, together = BatchedDDPG(OBS, ACT, [configs[4]]), BatchedDDPG(OBS, ACT, configs)
+    alone, together = (
+        BatchedDDPG(OBS, ACT, [configs[4]], update="torch"),
+        BatchedDDPG(OBS, ACT, configs, update="torch"),
+    )
     rng = np.random.default_rng(2)
     for _ in range(50):
         parts = [minibatch(rng, 128) for _ in range(6)]
@@ -140,8 +144,9 @@ def test_an_agent_computes_the_same_bits_alone_and_among_five_others():
     assert torch.equal(alone.q_value(obs[4:5])[0], together.q_value(obs)[4])
 
 
-def test_a_held_agent_comes_out_of_an_update_unchanged():
-    pop = BatchedDDPG(OBS, ACT, [matlab(seed=0), matlab(seed=1)])
+@pytest.mark.parametrize("update", ["torch", "numba"])
+def test_a_held_agent_comes_out_of_an_update_unchanged(update):
+    pop = BatchedDDPG(OBS, ACT, [matlab(seed=0), matlab(seed=1)], update=update)
     before = pop.state_dict(1)
     rng = np.random.default_rng(3)
     parts = [minibatch(rng, 128) for _ in range(2)]
@@ -210,9 +215,10 @@ def test_the_update_runs_the_same_operations_for_one_agent_and_for_five():
         parts = [minibatch(rng, 128) for _ in range(k)]
         stacked = [torch.stack([p[i] for p in parts]) for i in range(5)]
         stacked[2], stacked[4] = stacked[2][..., None], stacked[4][..., None]
-        counts.append(aten_ops_per_update(BatchedDDPG(OBS, ACT, [matlab(seed=s) for s in range(k)]), stacked))
+        learner = BatchedDDPG(OBS, ACT, [matlab(seed=s) for s in range(k)], update="torch")
+        counts.append(aten_ops_per_update(learner, stacked))
     assert counts[0] == counts[1], counts
-    deeper = BatchedDDPG(OBS, ACT, [matlab(seed=0, actor_hidden=[50, 50, 50])])
+    deeper = BatchedDDPG(OBS, ACT, [matlab(seed=0, actor_hidden=[50, 50, 50])], update="torch")
     one = [t[:1] for t in stacked]
     # one more actor layer costs 9: forward 2 (over online and target at once), weight gradient 2
     # (product, copy into the flat buffer), bias gradient 1, input gradient 2, the cache's online

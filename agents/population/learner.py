@@ -15,6 +15,8 @@ population agent's checkpoint is an ordinary run's checkpoint.
 
 from __future__ import annotations
 
+import functools
+import warnings
 from contextlib import contextmanager
 
 import torch
@@ -28,9 +30,16 @@ from agents.population.optim import Regulariser, RowAdam
 # Config fields that fix tensor shapes or the lockstep: equal across a population.
 SHARED_KEYS = ("actor_hidden", "critic_style", "critic_hidden", "batch_size", "grad_clip_method")
 
+# Which code runs `update`. "numba": one compiled call (`update_numba.py`); "torch": the tensor
+# operations below, which run without numba and which the float64 tests hold to autograd. "auto"
+# is numba where it is installed: measured faster at every K tried (matlab preset, one core: 217
+# against 720 us at K = 1, 3.3 against 5.3 ms at K = 16, 13 against 21 ms at K = 64; Pendulum's
+# 400-300 networks 8.9 against 10.6 ms), so there is no K at which to switch (docs/population.md).
+UPDATES = ("auto", "numba", "torch")
+
 
 class BatchedDDPG:
-    def __init__(self, obs_dim: int, act_dim: int, configs: list[Config]):
+    def __init__(self, obs_dim: int, act_dim: int, configs: list[Config], update: str = "auto"):
         first = configs[0]
         for key in SHARED_KEYS:
             values = {repr(getattr(c, key)) for c in configs}
@@ -67,6 +76,8 @@ class BatchedDDPG:
         self.critic_regulariser = Regulariser(self.critic_layout, l2, clip, first.grad_clip_method)
         self.actor_optimizer = RowAdam(self.actor, self.actor_grad, [float(c.actor_lr) for c in configs])
         self.critic_optimizer = RowAdam(self.critic, self.critic_grad, [float(c.critic_lr) for c in configs])
+        self._compiled = _compiled_update(self, update)
+        self.update_backend = "torch" if self._compiled is None else "numba"
 
     def _views(self) -> None:
         split = self.actor_layout.size
@@ -91,11 +102,16 @@ class BatchedDDPG:
     def update(self, obs, actions, rewards, next_obs, terminated) -> None:
         """One gradient step on every agent's critic then actor, then the soft target updates.
 
-        obs [K, B, obs_dim], actions [K, B, act_dim], rewards and terminated [K, B, 1].
+        obs [K, B, obs_dim], actions [K, B, act_dim], rewards and terminated [K, B, 1]."""
+        if self._compiled is not None:
+            self._compiled(obs, actions, rewards, next_obs, terminated)
+        else:
+            self._torch_update(obs, actions, rewards, next_obs, terminated)
 
-        The actor's mu(s) and the target actor's mu'(s') are one forward over 2K rows, as are
-        the critic's Q(s, a) and the target critic's Q'(s', mu'(s')): the actor does not change
-        before its own step, and the critic changes only after both."""
+    def _torch_update(self, obs, actions, rewards, next_obs, terminated) -> None:
+        """The update in torch operations. The actor's mu(s) and the target actor's mu'(s') are one
+        forward over 2K rows, as are the critic's Q(s, a) and the target critic's Q'(s', mu'(s')):
+        the actor does not change before its own step, and the critic changes only after both."""
         k, batch = self.k, obs.shape[1]
         critic_scale, actor_scale = self._scales(batch)
         states = torch.cat([obs, next_obs])
@@ -168,6 +184,40 @@ class BatchedDDPG:
         self.critic_layout.load(self.critic_target[k], state["critic_target"])
         _load_adam(self.actor_optimizer, self.actor_layout, k, state["actor_optimizer"])
         _load_adam(self.critic_optimizer, self.critic_layout, k, state["critic_optimizer"])
+
+
+def _compiled_update(learner: BatchedDDPG, update: str):
+    """The numba update bound to ``learner``'s buffers, or None for the torch one."""
+    if update not in UPDATES:
+        raise ValueError(f"update must be one of {', '.join(UPDATES)}, got {update!r}")
+    if update == "torch":
+        return None
+    if learner.parameters.dtype not in (torch.float32, torch.float64):
+        if update == "numba":
+            raise ValueError(f"the numba update runs float32 and float64, not {learner.parameters.dtype}")
+        return None
+    compiled = _numba_update()
+    if isinstance(compiled, Exception):
+        if update == "numba":
+            raise ImportError(f"the numba update needs numba, scipy and threadpoolctl ({compiled})") from compiled
+        return None
+    return compiled(learner)
+
+
+@functools.cache  # a cached import, not state: once per process, so the fallback warns once
+def _numba_update():
+    try:
+        from agents.population.update_numba import NumbaUpdate
+    except (ImportError, RuntimeError) as error:  # a missing package, or numba without a cache location
+        warnings.warn(
+            f"the compiled DDPG update is unavailable ({type(error).__name__}: "
+            f"{(str(error).strip().splitlines() or [''])[0]}): the torch update runs, about 3x slower at "
+            "one agent (pip install 'fuzzyc[nav]' installs numba, scipy and threadpoolctl)",
+            RuntimeWarning,
+            stacklevel=4,
+        )
+        return error
+    return NumbaUpdate
 
 
 def initial_modules(config: Config, obs_dim: int, act_dim: int):
