@@ -18,9 +18,12 @@ so floor steps/s = GFLOP/s / GFLOP per update; each agent is reported as a perce
     taskset -c 1 python benchmarks/bench_ddpg.py --quick      # about a minute
     taskset -c 1 python benchmarks/bench_ddpg.py              # the full table (Pendulum 20 000 steps)
 
-Table 0, one update op by op: the `matlab` preset's minibatch draw and update of K agents
-(batch 128, random transitions), its aten operations counted by `torch.profiler` (top level:
-an op inside another op is not counted) and its CPU time, at K = 1 and 16.
+Table 0, one update: the `matlab` preset's minibatch draw and update of K agents (batch 128,
+random transitions), CPU time of the numba update (`agents/population/update_numba.py`, the
+default) and of the torch one (`learner.BatchedDDPG._torch_update`, whose aten operations
+`torch.profiler` counts: top level, an op inside another op is not counted), at K = 1, 4, 16, 64.
+Tables 1 and 2 train with both updates too (`--updates` picks), so the two are measured in the
+same minutes on the same core.
 
 Run it pinned to one core (`taskset`); it sets one torch thread for every peer. Times are the
 process's CPU time, as the other benchmarks here, so other processes sharing the core do not
@@ -31,6 +34,7 @@ optional dev dependency; without it its rows are left out.
 from __future__ import annotations
 
 import argparse
+import functools
 import shutil
 import statistics
 import sys
@@ -98,7 +102,7 @@ def pendulum_config(seed: int, steps: int) -> Config:
 
 
 # --- ours -----------------------------------------------------------------------------------------
-def population_seconds(configs: list[Config]) -> float:
+def population_seconds(configs: list[Config], update: str = "auto") -> float:
     directory = Path(tempfile.mkdtemp(prefix="bench-ddpg-"))
     try:
         specs = []
@@ -107,20 +111,20 @@ def population_seconds(configs: list[Config]) -> float:
             run.mkdir()
             specs.append(AgentSpec(config, run))
         start = time.process_time()
-        train_population(specs, directory, checkpoint_minutes=0)
+        train_population(specs, directory, checkpoint_minutes=0, update=update)
         return time.process_time() - start
     finally:
         shutil.rmtree(directory, ignore_errors=True)
 
 
-def ours_population(make, agents: int, steps: int) -> float:
+def ours_population(make, agents: int, steps: int, update: str) -> float:
     """Agent-steps/s of K agents in one population, start-up (the best of two one-step runs) subtracted."""
-    startup = min(population_seconds([make(seed, 1) for seed in range(agents)]) for _ in range(2))
-    total = population_seconds([make(seed, steps) for seed in range(agents)])
+    startup = min(population_seconds([make(seed, 1) for seed in range(agents)], update) for _ in range(2))
+    total = population_seconds([make(seed, steps) for seed in range(agents)], update)
     return agents * (steps - 1) / max(total - startup, 1e-9)
 
 
-def pendulum_ours(seed: int, steps: int) -> tuple[float, float]:
+def pendulum_ours(seed: int, steps: int, update: str) -> tuple[float, float]:
     """(seconds, final return) of one Pendulum training run."""
     from agents import checkpoint
     from agents.networks import Actor
@@ -131,7 +135,7 @@ def pendulum_ours(seed: int, steps: int) -> tuple[float, float]:
         run = directory / "agent"
         run.mkdir()
         start = time.process_time()
-        train_population([AgentSpec(config, run)], directory, checkpoint_minutes=0)
+        train_population([AgentSpec(config, run)], directory, checkpoint_minutes=0, update=update)
         wall = time.process_time() - start
         data = checkpoint.load(run)
     finally:
@@ -146,13 +150,14 @@ def pendulum_ours(seed: int, steps: int) -> tuple[float, float]:
     return wall, mean_return(policy)
 
 
-def update_cost(agents: int, repeats: int = 200) -> tuple[float, float]:
+def update_cost(agents: int, update: str, repeats: int = 200) -> tuple[float, float]:
     """(aten ops, CPU us) of one minibatch draw and update of K matlab-preset agents (Avoid's
     7 observations, 2 actions) on a buffer of random transitions."""
     from torch.profiler import ProfilerActivity, profile
 
     obs, act, batch = 7, 2, 128
-    learner = BatchedDDPG(obs, act, [avoid_config(seed, 1) for seed in range(agents)])
+    repeats = max(20, repeats // agents)
+    learner = BatchedDDPG(obs, act, [avoid_config(seed, 1) for seed in range(agents)], update=update)
     buffer = BatchedReplayBuffer(agents, 10_000, obs, act)
     rng = np.random.default_rng(0)
     for _ in range(50):
@@ -313,7 +318,9 @@ def main() -> None:
     parser.add_argument("--pendulum-steps", type=int, help="Pendulum steps (default 20000; quick 1500)")
     parser.add_argument("--seeds", default=None, help="Pendulum seeds (default 0,1,2; quick 0)")
     parser.add_argument("--skip-sb3", action="store_true")
+    parser.add_argument("--updates", default="numba,torch", help="our updates to train with (numba, torch)")
     args = parser.parse_args()
+    updates = args.updates.split(",")
     avoid_steps = args.avoid_steps or (600 if args.quick else 3000)
     pendulum_steps = args.pendulum_steps or (1500 if args.quick else 20_000)
     seeds = [int(s) for s in (args.seeds or ("0" if args.quick else "0,1,2")).split(",")]
@@ -322,17 +329,21 @@ def main() -> None:
     sb3 = None if args.skip_sb3 else sb3_available()
 
     print("\none update, matlab preset, batch 128, 1 thread (minibatch draw included)")
-    print("| agents K | aten ops per update | CPU us per update | us per agent |")
-    print("|---:|---:|---:|---:|")
-    for k in (1, 16):
-        ops, micros = update_cost(k)
-        print(f"| {k} | {ops:.0f} | {micros:.0f} | {micros / k:.0f} |", flush=True)
+    print("| agents K | CPU us per update, numba | torch | torch / numba | aten ops, torch |")
+    print("|---:|---:|---:|---:|---:|")
+    for k in (1, 4, 16, 64):
+        (_, compiled), (ops, micros) = update_cost(k, "numba"), update_cost(k, "torch")
+        print(f"| {k} | {compiled:,.0f} | {micros:,.0f} | {micros / compiled:.2f}x | {ops:.0f} |", flush=True)
 
-    population_seconds([avoid_config(0, 1)])  # imports, numba caches, the rulebook's compile: not timed
+    for update in updates:  # imports, numba caches, the rulebook's compile: not timed
+        population_seconds([avoid_config(0, 1)], update)
     rows = []
     for k in populations:
-        rows.append((f"fuzzyc population, K = {k}", ours_population(avoid_config, k, avoid_steps)))
-        print(f"avoid K={k}: {rows[-1][1]:.0f} agent-steps/s", file=sys.stderr)
+        for update in updates:
+            rows.append(
+                (f"fuzzyc population, K = {k}, {update} update", ours_population(avoid_config, k, avoid_steps, update))
+            )
+            print(f"avoid K={k} {update}: {rows[-1][1]:.0f} agent-steps/s", file=sys.stderr)
     base = sb3_avoid(avoid_steps) if sb3 else None
     if base:
         rows.append((f"Stable-Baselines3 {sb3} DDPG", base))
@@ -345,7 +356,10 @@ def main() -> None:
     gflops = matmul_gflops()
     gflop = update_gflop(3, 1, [400, 300], 256)
     floor = gflops / gflop
-    peers = {"fuzzyc population trainer, K = 1": pendulum_ours}
+    peers = {
+        f"fuzzyc population trainer, K = 1, {update} update": functools.partial(pendulum_ours, update=update)
+        for update in updates
+    }
     if sb3:
         peers[f"Stable-Baselines3 {sb3}"] = pendulum_sb3
     warm = {name: run(seeds[0], WARMUP)[0] for name, run in peers.items()}  # the 1000 steps without updates

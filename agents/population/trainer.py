@@ -87,12 +87,14 @@ def train_population(
     resume: dict | None = None,
     progress: Progress | None = None,
     checkpoint_minutes: float = 5.0,
+    update: str = "auto",
 ) -> list[Result]:
     """Train every agent of `specs` to its own budget; returns one `Result` per agent.
 
     The population checkpoint is `out/population.pt`, or, when `out` is the one agent's own run
     directory (a single `fuzzynav train`), that directory's checkpoint.pt. `progress` is a
-    `PopulationProgress` or, for one agent, an `AgentProgress`."""
+    `PopulationProgress` or, for one agent, an `AgentProgress`. `update` picks the code of the
+    DDPG update (`learner.UPDATES`; the benchmark runs both)."""
     out = Path(out)
     configs = [s.config for s in specs]
     check_population(configs)
@@ -117,7 +119,7 @@ def train_population(
     obs_dim, act_dim = dims(envs)
     scale = ActionScale(envs.single_action_space)
     members = [Member(s.config, s.run_dir, s.rulebook_sha256, n, act_dim) for s in specs]
-    learner = BatchedDDPG(obs_dim, act_dim, configs)
+    learner = BatchedDDPG(obs_dim, act_dim, configs, update=update)
     buffer = BatchedReplayBuffer(k_agents, first.buffer_size, obs_dim, act_dim)
 
     rows = -(-n * act_dim // _ROW_ALIGN) * _ROW_ALIGN // act_dim if _ROW_ALIGN % act_dim == 0 else n
