@@ -122,6 +122,9 @@ def test_an_agent_computes_the_same_bits_alone_and_among_five_others():
     for mine, theirs in zip(state(alone), state(together)):
         assert torch.equal(mine[0], theirs[4])
     assert torch.equal(alone.parameters[1], together.parameters[10])  # the target rows too
+    obs = torch.randn(6, 16, OBS)  # and the acting forwards
+    assert torch.equal(alone.act(obs[4:5])[0], together.act(obs)[4])
+    assert torch.equal(alone.q_value(obs[4:5])[0], together.q_value(obs)[4])
 
 
 def test_numba_update_follows_the_torch_update_in_float32():
@@ -165,3 +168,14 @@ def test_without_numba_the_torch_update_runs_and_says_so_once():
         first.startswith("torch 1 the compiled DDPG update is unavailable (ModuleNotFoundError") and "slower" in first
     )
     assert refused.startswith("refused: the numba update needs numba, scipy and threadpoolctl")
+
+
+@pytest.mark.parametrize("shape", ["two_path-deep", "concat-shallow"])
+def test_acting_forwards_are_the_torch_ones_in_float64(float64, shape):
+    """`act` and `q_value` (the trainer's per-step and per-episode forwards) on the compiled code."""
+    group = configs(shape, "off", 0.0, 3)
+    ours, theirs = BatchedDDPG(OBS, ACT, group, update="numba"), BatchedDDPG(OBS, ACT, group, update="torch")
+    obs = torch.randn(3, 16, OBS)
+    assert ours.act(obs).shape == (3, 16, ACT) and ours.q_value(obs).shape == (3, 16)
+    assert float((ours.act(obs) - theirs.act(obs)).abs().max()) < 1e-14
+    assert float((ours.q_value(obs) - theirs.q_value(obs)).abs().max()) < 1e-14

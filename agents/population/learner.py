@@ -92,10 +92,14 @@ class BatchedDDPG:
     # --- acting ---------------------------------------------------------------------------------
     def act(self, obs: torch.Tensor) -> torch.Tensor:
         """mu(s) for obs [K, N, obs_dim] -> [K, N, act_dim]."""
+        if self._compiled is not None:
+            return self._compiled.act(obs)
         return self.actor_net.forward(self.p_actor, obs)
 
     def q_value(self, obs: torch.Tensor) -> torch.Tensor:
         """Q(s, mu(s)) [K, N]: MATLAB's 'Episode Q0' for first observations."""
+        if self._compiled is not None:
+            return self._compiled.q_value(obs)
         return self.critic_net.forward(self.p_critic, obs, self.act(obs))[..., 0]
 
     # --- learning -------------------------------------------------------------------------------

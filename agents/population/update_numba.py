@@ -1,4 +1,5 @@
-"""`BatchedDDPG.update` as one compiled call (numba): the same mathematics on the same buffers.
+"""`BatchedDDPG.update` as one compiled call (numba): the same mathematics on the same buffers;
+and `act` / `q_value`, the forwards of acting, on the same code.
 
 The torch update (`learner.py`, `networks.py`, `optim.py`) is dispatch-bound at small K: about
 100 tensor operations of a few microseconds each around ~0.1 ms of arithmetic. Here the critic
@@ -21,6 +22,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 import scipy.linalg.cython_blas  # noqa: F401  (the BLAS numba's np.dot calls; its absence fails here, not mid-compile)
+import torch
 from threadpoolctl import ThreadpoolController
 
 from agents.population.layout import Layout
@@ -249,6 +251,25 @@ def update(
             target[j] += tau * (online[j] - target[j])
 
 
+@_jit
+def act(params, split, actor_layers, obs, out):
+    """mu(s) of every agent's online actor: obs [K, N, obs_dim] -> out [K, N, act_dim]."""
+    no_action = np.full(4, -1, dtype=np.int64)
+    for k in range(obs.shape[0]):
+        x = np.ascontiguousarray(obs[k])
+        out[k] = _forward(params[k, :split], actor_layers, x, no_action, x, True)[-1]
+
+
+@_jit
+def q_value(params, split, actor_layers, critic_layers, inject, obs, out):
+    """Q(s, mu(s)) of every agent's online networks: obs [K, N, obs_dim] -> out [K, N]."""
+    no_action = np.full(4, -1, dtype=np.int64)
+    for k in range(obs.shape[0]):
+        x = np.ascontiguousarray(obs[k])
+        mu = _forward(params[k, :split], actor_layers, x, no_action, x, True)[-1]
+        out[k] = _forward(params[k, split:], critic_layers, x, inject, mu, False)[-1][:, 0]
+
+
 class OneBlasThread:
     """Holds the BLAS libraries to one thread for the duration of a block, then restores them.
 
@@ -311,6 +332,21 @@ class NumbaUpdate:
             ]
             self._batch, self._hyper_rows = batch, np.array(rows, dtype=np.float64).astype(dtype)
         return self._hyper_rows
+
+    def act(self, obs: torch.Tensor) -> torch.Tensor:
+        params = self.buffers[0]
+        out = np.empty((*obs.shape[:2], self.learner.act_dim), dtype=params.dtype)
+        with self.one_thread:
+            act(params, self.learner.actor_layout.size, self.actor_layers, obs.numpy(), out)
+        return torch.from_numpy(out)
+
+    def q_value(self, obs: torch.Tensor) -> torch.Tensor:
+        params = self.buffers[0]
+        out = np.empty(obs.shape[:2], dtype=params.dtype)
+        split = self.learner.actor_layout.size
+        with self.one_thread:
+            q_value(params, split, self.actor_layers, self.critic_layers, self.inject, obs.numpy(), out)
+        return torch.from_numpy(out)
 
     def __call__(self, obs, actions, rewards, next_obs, terminated) -> None:
         batch = [t.numpy() for t in (obs, actions, rewards, next_obs, terminated)]
