@@ -179,3 +179,26 @@ def test_acting_forwards_are_the_torch_ones_in_float64(float64, shape):
     assert ours.act(obs).shape == (3, 16, ACT) and ours.q_value(obs).shape == (3, 16)
     assert float((ours.act(obs) - theirs.act(obs)).abs().max()) < 1e-14
     assert float((ours.q_value(obs) - theirs.q_value(obs)).abs().max()) < 1e-14
+
+
+def test_an_agent_trains_to_the_same_bits_alone_and_among_five_others(tmp_path):
+    """The trainer end to end (update, acting and Q0 all compiled): the same episodes and the same
+    checkpoint, bit for bit, where the torch update's batched products only come within 1e-5
+    (tests/test_population_train.py)."""
+    from test_population_train import CONSTANT, PAPER, assert_same_tensors, population, without_wall_time
+
+    from agents import checkpoint
+
+    steps = 500
+    alone = population(tmp_path / "alone", [(PAPER, 0)], steps)[0]
+    six = [(CONSTANT, 1), (PAPER, 2), (PAPER, 0), (CONSTANT, 0), (PAPER, 1), (CONSTANT, 2)]
+    together = population(tmp_path / "six", six, steps)
+    assert len(alone.records) >= 5 and without_wall_time(alone.records) == without_wall_time(together[2].records)
+    a, b = checkpoint.load(tmp_path / "alone" / "paper-seed0"), checkpoint.load(tmp_path / "six" / "paper-seed0")
+    assert a["counters"] == b["counters"] and a["counters"]["updates"] > 300
+    for key in ("agent", "buffer", "noise"):
+        assert_same_tensors(a[key], b[key], key)
+    assert not torch.equal(
+        a["agent"]["actor"]["net.0.weight"],
+        checkpoint.load(tmp_path / "six" / "paper-seed1")["agent"]["actor"]["net.0.weight"],
+    )

@@ -30,11 +30,11 @@ from agents.population.optim import Regulariser, RowAdam
 # Config fields that fix tensor shapes or the lockstep: equal across a population.
 SHARED_KEYS = ("actor_hidden", "critic_style", "critic_hidden", "batch_size", "grad_clip_method")
 
-# Which code runs `update`. "numba": one compiled call (`update_numba.py`); "torch": the tensor
-# operations below, which run without numba and which the float64 tests hold to autograd. "auto"
-# is numba where it is installed: measured faster at every K tried (matlab preset, one core: 217
-# against 720 us at K = 1, 3.3 against 5.3 ms at K = 16, 13 against 21 ms at K = 64; Pendulum's
-# 400-300 networks 8.9 against 10.6 ms), so there is no K at which to switch (docs/population.md).
+# Which code runs `update`, `act` and `q_value`. "numba": one compiled call (`update_numba.py`);
+# "torch": the tensor operations below, which run without numba and which the float64 tests hold
+# to autograd. "auto" is numba where it is installed: measured faster at every K tried (matlab
+# preset, one core, minibatch draw included: 334 against 909 us at K = 1, 4.4 against 5.2 ms at
+# K = 16, 15.2 against 18.8 ms at K = 64), so there is no K at which to switch (docs/population.md).
 UPDATES = ("auto", "numba", "torch")
 
 
