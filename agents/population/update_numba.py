@@ -31,8 +31,8 @@ _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 # hyper columns (one row per agent, in the parameters' dtype)
 GAMMA, TAU, L2, CLIP, CRITIC_SCALE, ACTOR_SCALE, NORM_EPS, ONE = range(8)
-# rates columns (float64: torch's fused Adam takes the learning rate as a double)
-ACTOR_LR, CRITIC_LR = range(2)
+# adam columns (float64, as torch's fused Adam takes them): learning rates, then RowAdam's constants
+ACTOR_LR, CRITIC_LR, BETA1, BETA2, ADAM_EPS = range(5)
 
 
 def layer_table(layout: Layout, keys: list[str], state_rows: int | None = None) -> np.ndarray:
@@ -178,9 +178,8 @@ def _regularise(grad, row, segments, l2, clip, per_parameter, eps, one):
 
 
 @_jit
-def _adam(param, grad, m, v, step, lr, one):
-    """torch's Adam (beta1 0.9, beta2 0.999, eps 1e-8), ``step`` counting this one."""
-    beta1, beta2, eps = 0.9, 0.999, 1e-8
+def _adam(param, grad, m, v, step, lr, beta1, beta2, eps, one):
+    """torch's fused Adam arithmetic, ``step`` counting this one."""
     bias_correction1 = 1.0 - beta1**step
     bias_correction2_sqrt = np.sqrt(1.0 - beta2**step)
     step_size = one * (lr / bias_correction1)
@@ -197,7 +196,7 @@ def _adam(param, grad, m, v, step, lr, one):
 def update(
     params, actor_grad, critic_grad, actor_m, actor_v, critic_m, critic_v, actor_steps, critic_steps,
     obs, actions, rewards, next_obs, terminated,
-    actor_layers, critic_layers, inject, actor_segments, critic_segments, per_parameter, hyper, rates,
+    actor_layers, critic_layers, inject, actor_segments, critic_segments, per_parameter, hyper, adam,
 ):  # fmt: skip
     """One DDPG step for every agent k: rows k (online) and K + k (target) of ``params``, each
     [actor | critic]; the tables' offsets count from the start of their network."""
@@ -206,6 +205,7 @@ def update(
     for k in range(k_agents):
         online, target = params[k], params[k_agents + k]
         actor, critic = online[:split], online[split:]
+        beta1, beta2, eps = adam[k, BETA1], adam[k, BETA2], adam[k, ADAM_EPS]
         one = hyper[k, ONE]
         s = np.ascontiguousarray(obs[k])
         a = np.ascontiguousarray(actions[k])
@@ -227,7 +227,7 @@ def update(
         _backward(critic, grad, critic_layers, cache, inject, a, d_q, True, 0)
         _regularise(grad, critic, critic_segments, hyper[k, L2], hyper[k, CLIP], per_parameter, hyper[k, NORM_EPS], one)
         critic_steps[k] += 1
-        _adam(critic, grad, critic_m[k], critic_v[k], critic_steps[k], rates[k, CRITIC_LR], one)
+        _adam(critic, grad, critic_m[k], critic_v[k], critic_steps[k], adam[k, CRITIC_LR], beta1, beta2, eps, one)
 
         # actor: maximise mean Q(s, mu(s)) through the critic just updated
         actor_cache = _forward(actor, actor_layers, s, no_action, s, True)
@@ -243,7 +243,7 @@ def update(
         _backward(actor, grad, actor_layers, actor_cache, no_action, s, d_mu, True, 0)
         _regularise(grad, actor, actor_segments, hyper[k, L2], hyper[k, CLIP], per_parameter, hyper[k, NORM_EPS], one)
         actor_steps[k] += 1
-        _adam(actor, grad, actor_m[k], actor_v[k], actor_steps[k], rates[k, ACTOR_LR], one)
+        _adam(actor, grad, actor_m[k], actor_v[k], actor_steps[k], adam[k, ACTOR_LR], beta1, beta2, eps, one)
 
         # targets: theta' <- theta' + tau (theta - theta'), as torch's lerp for tau < 0.5
         tau = hyper[k, TAU]
@@ -319,8 +319,16 @@ class NumbaUpdate:
             learner.actor_optimizer.step_counts.numpy(),
             learner.critic_optimizer.step_counts.numpy(),
         )
-        configs = learner.configs
-        self.rates = np.array([[c.actor_lr, c.critic_lr] for c in configs], dtype=np.float64)
+        actor_adam, critic_adam = learner.actor_optimizer, learner.critic_optimizer
+        if (actor_adam.beta1, actor_adam.beta2, actor_adam.eps) != (
+            critic_adam.beta1,
+            critic_adam.beta2,
+            critic_adam.eps,
+        ):
+            raise ValueError("the numba update takes one set of Adam constants for actor and critic")
+        rates = zip(actor_adam.lr, critic_adam.lr)
+        constants = (actor_adam.beta1, actor_adam.beta2, actor_adam.eps)
+        self.adam = np.array([[a, c, *constants] for a, c in rates], dtype=np.float64)
         self._batch = None
 
     def _hyper(self, batch: int) -> np.ndarray:
@@ -361,5 +369,5 @@ class NumbaUpdate:
                 self.critic_segments,
                 self.per_parameter,
                 self._hyper(obs.shape[1]),
-                self.rates,
+                self.adam,
             )
