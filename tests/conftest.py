@@ -6,8 +6,21 @@ time and a failure reproduces; explore fresh examples with
 
 import os
 
+import pytest
 from hypothesis import settings
 
 settings.register_profile("default", derandomize=True)
 settings.register_profile("explore", derandomize=False)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
+
+
+@pytest.fixture
+def one_torch_thread():
+    """One torch thread for the test, as `fuzzynav train` and the experiment's workers run (two
+    threads beside a busy process crawl); the count is put back after."""
+    import torch
+
+    previous = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(previous)

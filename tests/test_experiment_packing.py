@@ -69,12 +69,7 @@ class InlineExecutor:
         pass
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    previous = torch.get_num_threads()
-    torch.set_num_threads(1)  # as the workers run
-    yield
-    torch.set_num_threads(previous)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def spec_of(tmp_path, text=TINY, **overrides):

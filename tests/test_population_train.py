@@ -19,13 +19,7 @@ from agents.train import train
 pytest.importorskip("sim")
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    """One torch thread, as `fuzzynav train` runs (two threads beside a busy process crawl)."""
-    previous = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(previous)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 SHORT = {"map": "simple", "episode_steps": 60}  # 6 s episodes: several per agent in a short run

@@ -14,13 +14,7 @@ from agents.train import make_agent
 OBS, ACT = 7, 2
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    """One torch thread, as training runs (two threads beside a busy process crawl)."""
-    previous = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(previous)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def matlab(**changes):

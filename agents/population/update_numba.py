@@ -160,15 +160,14 @@ def _regularise(grad, row, segments, l2, clip, per_parameter, eps, one):
         return
     if per_parameter:
         for s in range(segments.shape[0]):
-            start, stop = segments[s, 0], segments[s, 0] + segments[s, 1]
-            total = grad[start] * 0
-            for j in range(start, stop):
-                total += grad[j] * grad[j]
-            scale = min(clip / (np.sqrt(total) + eps), one)
-            for j in range(start, stop):
-                grad[j] *= scale
-        return
-    start, stop = segments[0, 0], segments[-1, 0] + segments[-1, 1]
+            _clip_norm(grad, segments[s, 0], segments[s, 0] + segments[s, 1], clip, eps, one)
+    else:
+        _clip_norm(grad, segments[0, 0], segments[-1, 0] + segments[-1, 1], clip, eps, one)
+
+
+@_jit
+def _clip_norm(grad, start, stop, clip, eps, one):
+    """Scale grad[start:stop] so that its norm is at most clip (MATLAB's l2norm threshold)."""
     total = grad[start] * 0
     for j in range(start, stop):
         total += grad[j] * grad[j]
