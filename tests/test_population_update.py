@@ -53,14 +53,6 @@ def max_difference(ref: DDPG, pop: BatchedDDPG, k: int = 0) -> float:
     return worst
 
 
-@pytest.fixture
-def float64():
-    previous = torch.get_default_dtype()
-    torch.set_default_dtype(torch.float64)
-    yield
-    torch.set_default_dtype(previous)
-
-
 def follow(make, updates, dtype=torch.float32, update="torch") -> float:
     config = make(seed=3)
     ref, pop = make_agent(config, OBS, ACT), BatchedDDPG(OBS, ACT, [config], update=update)

@@ -24,14 +24,6 @@ OBS, ACT = 7, 2
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
-@pytest.fixture
-def float64():
-    previous = torch.get_default_dtype()
-    torch.set_default_dtype(torch.float64)
-    yield
-    torch.set_default_dtype(previous)
-
-
 SHAPES = {  # (critic style, actor hidden, critic hidden): one hidden layer, and three
     "two_path-shallow": ("two_path", [24], [24]),
     "two_path-deep": ("two_path", [32, 24, 16], [32, 24, 16]),
