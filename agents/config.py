@@ -56,6 +56,10 @@ class Config(BaseModel):
     """Adam learning rate of the critic."""
     l2: float = 0.0
     """L2 regularisation factor on weights (not biases), added to the gradient as MATLAB does."""
+    actor_preactivation_l2: Annotated[float, Field(ge=0.0)] = 0.0
+    """lambda in the actor's loss -mean Q(s, mu(s)) + lambda * mean ||z||^2, z its output before
+    tanh: holds z out of tanh's flat tails, where the policy gradient vanishes and the actor can
+    freeze at a corner of the action box (docs/results.md); 0: MATLAB's loss."""
     grad_clip: float = 0.0
     """gradient threshold; 0 disables clipping."""
     grad_clip_method: Literal["per_parameter", "global"] = "per_parameter"

@@ -29,6 +29,7 @@ class DDPG:
         self.gamma = float(config.gamma)
         self.tau = float(config.tau)
         self.l2 = float(config.l2)
+        self.preactivation_l2 = float(config.actor_preactivation_l2)
         self.grad_clip = float(config.grad_clip)
         self.grad_clip_method = config.grad_clip_method
 
@@ -71,7 +72,10 @@ class DDPG:
         self._regularise(self.critic_params, self.critic_weights)
         self.critic_optimizer.step()
 
-        actor_loss = -self.critic(obs, self.actor(obs)).mean()
+        z = self.actor.net[:-1](obs)  # the actor's output before its tanh
+        actor_loss = -self.critic(obs, torch.tanh(z)).mean()
+        if self.preactivation_l2:
+            actor_loss = actor_loss + self.preactivation_l2 * z.pow(2).sum(-1).mean()
         self.actor_optimizer.zero_grad()
         # inputs=: autograd skips the critic's weight gradients it does not need here.
         actor_loss.backward(inputs=self.actor_params)

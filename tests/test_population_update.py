@@ -21,6 +21,10 @@ def matlab(**changes):
     return apply_overrides(preset("matlab"), changes)
 
 
+def matlab_z(**changes):  # with the penalty on the actor's output before tanh
+    return matlab(actor_preactivation_l2=0.05, **changes)
+
+
 def concat(**changes):  # the `large` preset's critic shape, small enough for a fast test
     return apply_overrides(
         preset("large"), dict(actor_hidden=[32, 32], critic_hidden=[32, 32], batch_size=64, **changes)
@@ -66,7 +70,9 @@ def follow(make, updates, dtype=torch.float32, update="torch") -> float:
 
 
 @pytest.mark.parametrize("update", ["torch", "numba"])
-@pytest.mark.parametrize("make, updates", [(matlab, 2000), (concat, 300)], ids=["two_path", "concat"])
+@pytest.mark.parametrize(
+    "make, updates", [(matlab, 2000), (concat, 300), (matlab_z, 300)], ids=["two_path", "concat", "two_path-z"]
+)
 def test_population_of_one_is_todays_ddpg_in_float64(float64, make, updates, update):
     """The same maths as autograd's, for both updates: in float64 each stays within a few ulps for
     2000 updates (measured 5.6e-16), where a wrong gradient (a missing L2 term, a clip on the wrong

@@ -33,7 +33,7 @@ SHAPES = {  # (critic style, actor hidden, critic hidden): one hidden layer, and
 CLIPPING = {"l2norm": ("per_parameter", 0.5), "global": ("global", 0.5), "off": ("per_parameter", 0.0)}
 
 
-def configs(shape: str, clipping: str, l2: float, agents: int):
+def configs(shape: str, clipping: str, l2: float, agents: int, z_l2: float = 0.0):
     """``agents`` agents of one shape; with several, learning rates, gamma, tau, L2 and threshold differ."""
     style, actor, critic = SHAPES[shape]
     method, clip = CLIPPING[clipping]
@@ -42,7 +42,8 @@ def configs(shape: str, clipping: str, l2: float, agents: int):
             preset("matlab"),
             dict(seed=k, critic_style=style, actor_hidden=actor, critic_hidden=critic, batch_size=32,
                  grad_clip_method=method, grad_clip=clip * (1 + k), l2=l2 * (1 + k), actor_lr=1e-3 * (1 + k),
-                 critic_lr=2e-3 / (1 + k), gamma=0.99 - 0.02 * k, tau=0.01 * (1 + k)),
+                 critic_lr=2e-3 / (1 + k), gamma=0.99 - 0.02 * k, tau=0.01 * (1 + k),
+                 actor_preactivation_l2=z_l2 * (1 + k)),
         )
         for k in range(agents)
     ]  # fmt: skip
@@ -75,13 +76,13 @@ def largest_difference(a: BatchedDDPG, b: BatchedDDPG) -> float:
 
 @pytest.mark.parametrize("agents", [1, 3])
 @pytest.mark.parametrize("clipping", list(CLIPPING))
-@pytest.mark.parametrize("l2", [0.0, 1e-2], ids=["no-l2", "l2"])
+@pytest.mark.parametrize("l2, z_l2", [(0.0, 0.0), (1e-2, 0.0), (1e-2, 0.1)], ids=["no-l2", "l2", "l2-and-z"])
 @pytest.mark.parametrize("shape", list(SHAPES))
-def test_numba_update_is_the_torch_update_in_float64(float64, shape, l2, clipping, agents):
+def test_numba_update_is_the_torch_update_in_float64(float64, shape, l2, z_l2, clipping, agents):
     """After one update and after 50 the two agree to rounding (measured about 1e-16), where a
     wrong term moves them 1e-4 apart at the first: L2 and the thresholds are large enough here
     that L2 changes every gradient and clipping scales most segments."""
-    group = configs(shape, clipping, l2, agents)
+    group = configs(shape, clipping, l2, agents, z_l2)
     ours, theirs = BatchedDDPG(OBS, ACT, group, update="numba"), BatchedDDPG(OBS, ACT, group, update="torch")
     assert (ours.update_backend, theirs.update_backend) == ("numba", "torch")
     start = ours.parameters.clone()

@@ -131,11 +131,21 @@ class BatchedDDPG:
         actor_cache = online_half(actor_cache, k)  # mu(s) is its last entry
         cache = self.critic_net.hidden(self.p_critic, obs, actor_cache[-1])  # through the updated critic
         d_mu = self.critic_net.action_gradient(self.p_critic, cache, actor_scale)  # d(-mean Q) / dQ = -1/B
-        self.actor_net.backward(self.g_actor, self.p_actor, actor_cache, d_mu)
+        self.actor_net.backward(self.g_actor, self.p_actor, actor_cache, d_mu, self._preactivation_scale(batch))
         self.actor_regulariser(self.actor_grad, self.actor)
         self.actor_optimizer.step()
 
         self._targets.lerp_(self._online, self.tau)
+
+    def _preactivation_scale(self, batch: int) -> torch.Tensor | None:
+        """2 lambda_k / B per agent [K, 1, 1] (the gradient of lambda * mean ||z||^2 is that
+        times z), None when no agent has the term."""
+        lambdas = [float(c.actor_preactivation_l2) for c in self.configs]
+        if not any(lambdas):
+            return None
+        if getattr(self, "_z_batch", None) != batch:
+            self._z_batch, self._z_scale = batch, (2.0 / batch) * torch.tensor(lambdas)[:, None, None]
+        return self._z_scale
 
     def _scales(self, batch: int) -> tuple[torch.Tensor, torch.Tensor]:
         """2 / B (the critic loss's derivative) and -1 / B (the actor's), made once per batch size."""

@@ -114,10 +114,17 @@ class BatchedActor:
             h = z.tanh_() if i == last else z.relu_()
         return (h, [*inputs, h]) if keep else h
 
-    def backward(self, g: dict, p: dict, cache: list, d_mu: torch.Tensor) -> None:
-        """Gradients of the loss by every parameter into ``g``, given d loss / d mu [K, B, act]."""
+    def backward(self, g: dict, p: dict, cache: list, d_mu: torch.Tensor, d_z_scale=None) -> None:
+        """Gradients of the loss by every parameter into ``g``, given d loss / d mu [K, B, act].
+
+        ``d_z_scale`` [K, 1, 1]: the loss also has lambda * mean ||z||^2 on the output before
+        tanh (z, recomputed from the last layer's input); its gradient is d_z_scale * z, with
+        d_z_scale = 2 lambda / B."""
         *inputs, mu = cache
-        _mlp_backward(g, p, self.keys, inputs, _tanh_backward(d_mu, mu))
+        delta = _tanh_backward(d_mu, mu)
+        if d_z_scale is not None:
+            delta.addcmul_(d_z_scale, _linear(p, self.keys[-1], inputs[-1]))
+        _mlp_backward(g, p, self.keys, inputs, delta)
 
 
 class BatchedTwoPathCritic:

@@ -30,7 +30,7 @@ from agents.population.layout import Layout
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 # hyper columns (one row per agent, in the parameters' dtype)
-GAMMA, TAU, L2, CLIP, CRITIC_SCALE, ACTOR_SCALE, NORM_EPS, ONE = range(8)
+GAMMA, TAU, L2, CLIP, CRITIC_SCALE, ACTOR_SCALE, NORM_EPS, ONE, Z_SCALE = range(9)
 # adam columns (float64, as torch's fused Adam takes them): learning rates, then RowAdam's constants
 ACTOR_LR, CRITIC_LR, BETA1, BETA2, ADAM_EPS = range(5)
 
@@ -238,6 +238,19 @@ def update(
         for r in range(batch):
             for c in range(d_mu.shape[1]):
                 d_mu[r, c] *= one - mu[r, c] * mu[r, c]  # tanh's derivative
+        z_scale = hyper[k, Z_SCALE]
+        if z_scale != 0:  # + lambda * mean ||z||^2 on the output before tanh: its gradient 2 lambda z / B
+            last = actor_layers.shape[0] - 1
+            w_off, b_off, n_in, n_out = (
+                actor_layers[last, 0],
+                actor_layers[last, 1],
+                actor_layers[last, 2],
+                actor_layers[last, 3],
+            )
+            z = np.dot(actor_cache[last], _weight(actor, w_off, n_in, n_out))
+            for r in range(batch):
+                for c in range(n_out):
+                    d_mu[r, c] += z_scale * (z[r, c] + actor[b_off + c])
         grad = actor_grad[k]
         _backward(actor, grad, actor_layers, actor_cache, no_action, s, d_mu, True, 0)
         _regularise(grad, actor, actor_segments, hyper[k, L2], hyper[k, CLIP], per_parameter, hyper[k, NORM_EPS], one)
@@ -335,7 +348,18 @@ class NumbaUpdate:
         if self._batch != batch:
             dtype = self.buffers[0].dtype
             rows = [
-                [c.gamma, c.tau, c.l2, c.grad_clip, 2.0 / batch, -1.0 / batch, 1e-6, 1.0] for c in self.learner.configs
+                [
+                    c.gamma,
+                    c.tau,
+                    c.l2,
+                    c.grad_clip,
+                    2.0 / batch,
+                    -1.0 / batch,
+                    1e-6,
+                    1.0,
+                    2.0 * c.actor_preactivation_l2 / batch,
+                ]
+                for c in self.learner.configs
             ]
             self._batch, self._hyper_rows = batch, np.array(rows, dtype=np.float64).astype(dtype)
         return self._hyper_rows
