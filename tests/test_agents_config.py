@@ -60,7 +60,10 @@ CONFIG_JSON_2026_12 = """\
 def test_a_config_json_written_by_the_dataclass_version_loads_unchanged():
     stored = json.loads(CONFIG_JSON_2026_12)
     config = Config.from_dict(stored)
-    assert config.to_dict() == stored
+    loaded = config.to_dict()
+    assert {k: v for k, v in loaded.items() if k in stored} == stored
+    # fields added since take their defaults, which keep the old behaviour
+    assert {k: loaded[k] for k in loaded.keys() - stored.keys()} == {"actor_preactivation_l2": 0.0}
     assert (config.preset, config.critic_style, config.env_kwargs["map"], config.steps) == (
         "matlab",
         "two_path",
