@@ -34,6 +34,7 @@ class DDPG:
         self.grad_clip_method = config.grad_clip_method
 
         self.actor = Actor(obs_dim, act_dim, list(config.actor_hidden))
+        self._actor_body = self.actor.net[:-1]  # its layers up to the tanh (the same modules), made once
         self.critic = make_critic(config.critic_style, obs_dim, act_dim, list(config.critic_hidden))
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
@@ -72,7 +73,7 @@ class DDPG:
         self._regularise(self.critic_params, self.critic_weights)
         self.critic_optimizer.step()
 
-        z = self.actor.net[:-1](obs)  # the actor's output before its tanh
+        z = self._actor_body(obs)  # the actor's output before its tanh
         actor_loss = -self.critic(obs, torch.tanh(z)).mean()
         if self.preactivation_l2:
             actor_loss = actor_loss + self.preactivation_l2 * z.pow(2).sum(-1).mean()

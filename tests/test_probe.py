@@ -154,34 +154,37 @@ def test_bad_input_is_one_clear_error(tmp_path, capsys):
     assert code == 1 and "missing.fz" in err and "Traceback" not in err
 
 
-def test_turn_cost_variant_ranks_traveling_drivers_clearly_above_circling_and_stopping():
-    result = probe(RULEBOOKS / "paper-turn-cost.fz", "simple", "avoid", episodes=100)
+DEGENERATE = ("circle left", "circle right", "stop")
+
+
+def travelers_clearly_above_degenerates(rulebook: str) -> dict:
+    """The variant's probe on simple: every traveling driver's mean return above every circling
+    and stopping one's by more than three standard errors of the difference, and no warning.
+    Returns the standings by driver name."""
+    result = probe(RULEBOOKS / rulebook, "simple", "avoid", episodes=100)
     rows = {s.name: s for s in result.standings}
     assert result.warnings == []
     for traveler in ("reflex", "wall-follow"):
         t = rows[traveler]
-        for degenerate in ("circle left", "circle right", "stop"):
+        for degenerate in DEGENERATE:
             d = rows[degenerate]
             assert t.mean_return - d.mean_return > 3 * np.hypot(t.return_stderr, d.return_stderr), (
                 traveler,
                 degenerate,
             )
-            assert t.return_per_step > d.return_per_step, (traveler, degenerate)  # what a discounting learner sees
+    return rows
+
+
+def test_turn_cost_variant_ranks_traveling_drivers_clearly_above_circling_and_stopping():
+    rows = travelers_clearly_above_degenerates("paper-turn-cost.fz")
+    for traveler in ("reflex", "wall-follow"):
+        for degenerate in DEGENERATE:  # per step too: what a discounting learner sees
+            assert rows[traveler].return_per_step > rows[degenerate].return_per_step, (traveler, degenerate)
 
 
 @pytest.mark.parametrize("name", ["paper-clearance.fz", "paper-open-ahead.fz"])
 def test_crash_priced_variants_rank_traveling_drivers_clearly_above_circling_and_stopping(name):
-    result = probe(RULEBOOKS / name, "simple", "avoid", episodes=100)
-    rows = {s.name: s for s in result.standings}
-    assert result.warnings == []
-    for traveler in ("wall-follow", "reflex"):
-        t = rows[traveler]
-        for degenerate in ("circle left", "circle right", "stop"):
-            d = rows[degenerate]
-            assert t.mean_return - d.mean_return > 3 * np.hypot(t.return_stderr, d.return_stderr), (
-                traveler,
-                degenerate,
-            )
+    rows = travelers_clearly_above_degenerates(name)
     # per step, the wall follower clearly; the reflex driver only just beats circling left (0.216
     # against 0.213, open-ahead 0.346 against 0.338: the clearance cost takes from it where its
     # side beams pass walls under 1 m)

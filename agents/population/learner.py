@@ -71,6 +71,8 @@ class BatchedDDPG:
         self.gamma = torch.tensor([float(c.gamma) for c in configs])[:, None, None]  # [K, 1, 1]
         taus = [float(c.tau) for c in configs]
         self.tau = taus[0] if len(set(taus)) == 1 else torch.tensor(taus)[:, None]
+        lambdas = [float(c.actor_preactivation_l2) for c in configs]  # [K, 1, 1], None when all 0
+        self._z_lambda = torch.tensor(lambdas)[:, None, None] if any(lambdas) else None
         l2, clip = [float(c.l2) for c in configs], [float(c.grad_clip) for c in configs]
         self.actor_regulariser = Regulariser(self.actor_layout, l2, clip, first.grad_clip_method)
         self.critic_regulariser = Regulariser(self.critic_layout, l2, clip, first.grad_clip_method)
@@ -139,12 +141,11 @@ class BatchedDDPG:
 
     def _preactivation_scale(self, batch: int) -> torch.Tensor | None:
         """2 lambda_k / B per agent [K, 1, 1] (the gradient of lambda * mean ||z||^2 is that
-        times z), None when no agent has the term."""
-        lambdas = [float(c.actor_preactivation_l2) for c in self.configs]
-        if not any(lambdas):
+        times z), made once per batch size; None when no agent has the term."""
+        if self._z_lambda is None:
             return None
         if getattr(self, "_z_batch", None) != batch:
-            self._z_batch, self._z_scale = batch, (2.0 / batch) * torch.tensor(lambdas)[:, None, None]
+            self._z_batch, self._z_scale = batch, (2.0 / batch) * self._z_lambda
         return self._z_scale
 
     def _scales(self, batch: int) -> tuple[torch.Tensor, torch.Tensor]:
