@@ -13,12 +13,9 @@ LIMIT = 1.5  # CPU seconds: the issue's 1 s on an idle core, with room for a loa
 
 
 def _cpu(fn):
-    """CPU seconds of this thread for fn() (reading and checking run on one thread). Process
-    time would also count the thread pools earlier tests left running (torch's, OpenBLAS's):
-    in one full-suite run reading measured 1.8 s of process time, against 0.4-0.7 s alone."""
-    start = time.thread_time()
+    start = time.process_time()
     out = fn()
-    return time.thread_time() - start, out
+    return time.process_time() - start, out
 
 
 def test_a_3125_rule_rulebook_loads_and_checks_in_bounded_time():
