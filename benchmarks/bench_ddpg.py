@@ -13,7 +13,12 @@ lr 1e-3, tau 0.005, gamma 0.99): env-steps/s and the final return of the determi
 (10 episodes, the same start seeds for both), plus the floor: a 256x400 @ 400x300 float32 matmul
 timed in the same run gives this core's GFLOP/s; the layer shapes give the FLOPs of one update
 (every forward and backward matrix product of the critic step, the actor step and the targets),
-so floor steps/s = GFLOP/s / GFLOP per update; each agent is reported as a percentage of it.
+so floor steps/s = GFLOP/s / GFLOP per update; each agent is reported as a percentage of it. The
+shaped floor times each of those products alone at its own shape (the thin ones and the transposed
+reads of the weight gradients run below the square matmul's rate), summed: no implementation of
+the update can run its products faster than that. The step floor adds what a training step must
+also do and can be timed alone (torch's fused Adam on both networks, the soft target update, one
+Pendulum step).
 
     taskset -c 1 python benchmarks/bench_ddpg.py --quick      # about a minute
     taskset -c 1 python benchmarks/bench_ddpg.py              # the full table (Pendulum 20 000 steps)
@@ -295,18 +300,73 @@ def matmul_gflops() -> float:
 
 
 def update_gflop(obs: int, act: int, hidden: list[int], batch: int) -> float:
-    """FLOPs of one DDPG update with a concat critic and an actor of the same hidden widths: every
-    matrix product of the forward passes (target actor and critic, critic, actor, critic at mu)
-    and of the backward passes (critic: weight and input gradients; critic at mu: input
-    gradients down to the action; actor: weight and input gradients)."""
+    """FLOPs of one DDPG update with a concat critic and an actor of the same hidden widths: the
+    products of ``update_products``."""
+    return sum(2 * m * k * n for m, k, n, _ in update_products(obs, act, hidden, batch)) / 1e9
+
+
+def update_products(obs: int, act: int, hidden: list[int], batch: int) -> list[tuple[int, int, int, bool]]:
+    """Every matrix product of one update, each as (m, k, n, transposed): ``[m, k] @ [k, n]``, the left
+    factor a transposed view where a weight gradient (``X^T @ dY``) reads it so. The forward passes
+    (target actor and critic, critic, actor, critic at mu) and the backward passes (critic: weight
+    and input gradients; critic at mu: input gradients down to the action's columns; actor: weight
+    and input gradients); no input gradient below a first layer but the action's."""
     actor = list(zip([obs, *hidden], [*hidden, act]))
     critic = list(zip([obs + act, *hidden], [*hidden, 1]))
-    macs = lambda layers: sum(i * o for i, o in layers)  # noqa: E731
-    forward = 2 * macs(actor) + 3 * macs(critic)  # targets (actor, critic), critic, actor, critic at mu
-    backward = macs(critic) + macs(critic[1:])  # critic loss: weight grads, input grads above layer 1
-    backward += macs(critic)  # the actor's loss through the critic: input grads to the action
-    backward += macs(actor) + macs(actor[1:])  # actor: weight grads, input grads above layer 1
-    return 2 * batch * (forward + backward) / 1e9
+    forward = lambda layers: [(batch, i, o, False) for i, o in layers]  # noqa: E731
+    weights = lambda layers: [(i, batch, o, True) for i, o in layers]  # noqa: E731
+    inputs = lambda layers: [(batch, o, i, False) for i, o in layers]  # noqa: E731
+    products = 2 * forward(actor) + 3 * forward(critic)
+    to_action = [(batch, hidden[0], act, False)]  # the critic's first layer: only the action's columns
+    products += weights(critic) + inputs(critic[1:]) + inputs(critic[1:]) + to_action
+    return products + weights(actor) + inputs(actor[1:])
+
+
+def products_seconds(products: list[tuple[int, int, int, bool]]) -> float:
+    """CPU seconds of those products alone, each timed at its own shape (best of 7 rounds): the
+    floor that counts what a FLOP count does not, the thin products (k or n of 1 to 4) and the
+    transposed reads, but no elementwise op, no optimiser step and no call overhead."""
+    total = 0.0
+    for m, k, n, transposed in products:
+        a = torch.randn(k, m).t() if transposed else torch.randn(m, k)
+        b = torch.randn(k, n)
+        total += _best(lambda a=a, b=b: a @ b)
+    return total
+
+
+def _best(f, rounds: int = 7, reps: int = 30) -> float:
+    for _ in range(10):
+        f()
+    best = float("inf")
+    for _ in range(rounds):
+        start = time.process_time()
+        for _ in range(reps):
+            f()
+        best = min(best, (time.process_time() - start) / reps)
+    return best
+
+
+def rest_seconds(obs: int, act: int, hidden: list[int]) -> float:
+    """CPU seconds of the work one training step needs besides the products: torch's fused Adam
+    on the actor's and the critic's parameters, the soft update of both targets (one lerp per
+    tensor) and one Pendulum step. The elementwise ops and the minibatch draw are left out, so
+    this stays a lower bound."""
+    shapes = [(o, i) for i, o in zip([obs, *hidden], [*hidden, act])]
+    shapes += [(o, i) for i, o in zip([obs + act, *hidden], [*hidden, 1])]
+    params = [p for o, i in shapes for p in (torch.zeros(o, i, requires_grad=True), torch.zeros(o, requires_grad=True))]
+    for p in params:
+        p.grad = torch.randn_like(p)
+    adam = torch.optim.Adam(params, lr=1e-3, fused=True)
+    targets = [p.detach().clone() for p in params]
+    online = [p.detach() for p in params]
+    env = gymnasium.make("Pendulum-v1")
+    env.reset(seed=0)
+    action = np.zeros(1, dtype=np.float32)
+    return (
+        _best(adam.step)
+        + _best(lambda: torch._foreach_lerp_(targets, online, 0.005))
+        + _best(lambda: env.step(action), reps=300)
+    )
 
 
 # --- the tables ------------------------------------------------------------------------------------
@@ -356,6 +416,9 @@ def main() -> None:
     gflops = matmul_gflops()
     gflop = update_gflop(3, 1, [400, 300], 256)
     floor = gflops / gflop
+    products = update_products(3, 1, [400, 300], 256)
+    shaped = products_seconds(products)
+    shaped_floor, step_floor = 1 / shaped, 1 / (shaped + rest_seconds(3, 1, [400, 300]))
     peers = {
         f"fuzzyc population trainer, K = 1, {update} update": functools.partial(pendulum_ours, update=update)
         for update in updates
@@ -374,7 +437,10 @@ def main() -> None:
     )
     print(
         f"floor: 256x400 @ 400x300 at {gflops:.1f} GFLOP/s measured now; one update is {gflop * 1e3:.0f} MFLOP, "
-        f"so at most {floor:.0f} updates/s"
+        f"so at most {floor:.0f} updates/s; its {len(products)} products, each timed at its real shape, "
+        f"take {1e3 / shaped_floor:.1f} ms, so at most {shaped_floor:.0f} updates/s (the shaped floor); with "
+        f"fused Adam, the soft update and one env step, {1e3 / step_floor:.1f} ms: at most {step_floor:.0f} "
+        f"training steps/s (the step floor)"
     )
     learning = {  # steps/s once updates run: the warm-up's seconds taken off
         name: [(pendulum_steps - WARMUP) / max(wall - warm[name], 1e-9) for wall, _ in results]
@@ -384,9 +450,9 @@ def main() -> None:
     sb3_speed = statistics.mean(pendulum_steps / w for w, _ in runs[sb3_name]) if sb3 else None
     print(
         "| agent | env-steps/s, whole run (mean, min-max) | vs SB3 | steps/s with updates | % of floor "
-        "| final return (10 episodes), mean +- sd |"
+        "| % of shaped floor | % of step floor | final return (10 episodes), mean +- sd |"
     )
-    print("|---|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
     for name, results in runs.items():
         speeds, returns = [pendulum_steps / w for w, _ in results], [r for _, r in results]
         mean = statistics.mean(speeds)
@@ -395,7 +461,9 @@ def main() -> None:
         updating = statistics.mean(learning[name])
         print(
             f"| {name} | {mean:.1f} ({min(speeds):.1f}-{max(speeds):.1f}) | {ratio} | {updating:.1f} | "
-            f"{100 * updating / floor:.0f} % | {statistics.mean(returns):.0f} +- {sd:.0f} |"
+            f"{100 * updating / floor:.0f} % | {100 * updating / shaped_floor:.0f} % | "
+            f"{100 * updating / step_floor:.0f} % | "
+            f"{statistics.mean(returns):.0f} +- {sd:.0f} |"
         )
 
 
