@@ -2,6 +2,7 @@
 (5 inputs x 5 terms, one rule per cell) reads and checks in well under two seconds of CPU each
 (about 0.4 s each on the development machine; before the rule-line reader, reading took 2.2 s)."""
 
+import gc
 import time
 
 from grid_rulebooks import grid_rulebook
@@ -13,9 +14,19 @@ LIMIT = 1.5  # CPU seconds: the issue's 1 s on an idle core, with room for a loa
 
 
 def _cpu(fn):
-    start = time.process_time()
-    out = fn()
-    return time.process_time() - start, out
+    """CPU seconds of ``fn()`` with the objects that already exist frozen out of the cyclic
+    collector: in the full suite earlier tests leave millions of tracked objects alive, and every
+    full collection the reader's allocations trigger walked them all (3M small dicts alone took a
+    read from 0.42 s to 0.65 s; the full suite measured 1.75 s). Frozen, what is timed is the
+    reader's own work, as in a user's process."""
+    gc.collect()
+    gc.freeze()
+    try:
+        start = time.process_time()
+        out = fn()
+        return time.process_time() - start, out
+    finally:
+        gc.unfreeze()
 
 
 def test_a_3125_rule_rulebook_loads_and_checks_in_bounded_time():
