@@ -153,7 +153,7 @@ def test_numpy_and_torch_evaluate_one_definition_of_each_shape(shape):
     # degenerate shoulders and vertices included; to a few ulp where exp, pow and interp are the
     # libraries' own (the sigmoids differ by design: torch's logistic keeps its gradient finite)
     from fuzzyc.compiler import membership_array as mfa
-    from fuzzyc.compiler.torch_backend import TorchOps
+    from fuzzyc.compiler.interpret_torch import TorchOps
 
     x = np.concatenate([np.linspace(-0.5, 1.5, 401), [0.0, 0.2, 0.3, 0.5, 0.6, 0.8, 1.0]])
     for params in SHAPE_PARAMS[shape]:
@@ -164,3 +164,123 @@ def test_numpy_and_torch_evaluate_one_definition_of_each_shape(shape):
             np.testing.assert_allclose(theirs.numpy(), ours, rtol=1e-15, atol=1e-16, err_msg=f"{shape}{params}")
         else:
             np.testing.assert_array_equal(theirs.numpy(), ours, err_msg=f"{shape}{params}")
+
+
+MIXED = """rulebook mixed
+system {system}
+defuzzify {defuzzifier}
+aggregation {aggregation}
+input x [0, 10]
+    lo: gaussian(2, 2)
+    mid: points((2, 0), (5, 1), (8, 0.3))
+    hi: triangle(5, 10, 10)
+input y [-1, 1] out_of_range matlab
+    neg: z(-1, 0.5)
+    pos: sigmoid(6, 0)
+{outputs}
+if x is lo and y is neg then z is a
+if x is mid or y is very pos then z is b weight 0.7
+if x is not hi then z is c
+if x is hi and y is pos then z is a weight 0.4
+output both = z * 2 + clip(x, 1, 9) - max(y, 0, -0.5) ^ 2 + sqrt(abs(z)) + tanh(y) + log(x + 1) + exp(-x)
+"""
+MAMDANI_Z = """output z [0, 1]
+    a: singleton(0.23)
+    b: trapezoid(0.1, 0.3, 0.5, 0.7)
+    c: bell(0.2, 2, 0.8)"""
+SUGENO_Z = """output z [-20, 20]
+    a: constant(1.5)
+    b: linear(0.5, -2, 3)
+    c: linear(-1, 0.25, 0)"""
+
+
+def _mixed(system="mamdani", defuzzifier="centroid", aggregation="max"):
+    outputs = MAMDANI_Z if system == "mamdani" else SUGENO_Z
+    return fuzzyc.loads(MIXED.format(system=system, defuzzifier=defuzzifier, aggregation=aggregation, outputs=outputs))
+
+
+def _mixed_points(n=300):
+    rng = np.random.default_rng(3)
+    return np.column_stack([rng.uniform(-1, 11, n), rng.uniform(-1.5, 1.5, n)])
+
+
+@pytest.mark.parametrize(
+    "system, defuzzifier, aggregation, mode",
+    [
+        ("mamdani", "centroid", "max", "matlab"),  # a singleton output term: a spike on the grid
+        ("mamdani", "centroid", "probor", "matlab"),
+        ("mamdani", "mom", "sum", "matlab"),
+        ("mamdani", "centroid", "max", "exact"),
+        ("sugeno", "wtaver", "max", "matlab"),
+        ("sugeno", "wtsum", "max", "exact"),
+    ],
+)
+def test_sugeno_expression_outputs_and_every_set_kind_equal_numpy(system, defuzzifier, aggregation, mode):
+    # what the generated rulebooks do not reach: Sugeno levels, an expression output over every
+    # function, a points input term, an input under the matlab policy
+    rb = _mixed(system, defuzzifier, aggregation)
+    X = _mixed_points(300 if mode == "matlab" else 40)  # exact mode's adaptive mesh is slow in numpy too
+    ours = fuzzyc.compile(rb, defuzz=mode)(X)
+    theirs = fuzzyc.compile(rb, backend="torch", defuzz=mode)(torch.tensor(X)).detach().numpy()
+    np.testing.assert_allclose(theirs, ours, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("mode", ["matlab", "exact"])
+def test_float32_stays_float32_and_near_float64(mode):
+    X = _mixed_points(300 if mode == "matlab" else 40)
+    k32 = fuzzyc.compile(_mixed(), backend="torch", defuzz=mode, dtype=torch.float32)
+    assert all(p.dtype == torch.float32 for p in k32.parameters())
+    Y = k32(torch.tensor(X, dtype=torch.float32))
+    assert Y.dtype == torch.float32
+    np.testing.assert_allclose(Y.detach().numpy(), fuzzyc.compile(_mixed(), defuzz=mode)(X), rtol=0, atol=2e-5)
+
+
+def test_sugeno_consequents_and_rule_weights_are_leaves_with_gradients():
+    from fuzzyc.compiler.interpret_torch import TorchKernel
+    from fuzzyc.compiler.plan import build_plan
+
+    rb = _mixed("sugeno", "wtaver")
+    k = TorchKernel(build_plan(rb, merge_rules=False))
+    X = torch.tensor(_mixed_points()[:20])
+    assert torch.autograd.gradcheck(
+        lambda w: _with_weights(k, w, X), (k.rule_weights.detach().clone().requires_grad_(),)
+    )
+    k(X)[:, 0].sum().backward()
+    for term in ("a", "b", "c"):
+        assert torch.all(k.membership[("z", term)].grad != 0), term
+    # ANFIS's step reads the unit strengths: the Sugeno output is their weighted average
+    Xp, blank, strengths = k.unit_strengths(X)
+    S = strengths[0]
+    levels = torch.stack(
+        [k.membership[("z", "a")][0].expand(20)]
+        + [Xp @ k.membership[("z", t)][:-1] + k.membership[("z", t)][-1] for t in "bc"],
+        dim=1,
+    )
+    fired = S.sum(dim=1) > 0
+    torch.testing.assert_close(((S * levels).sum(dim=1) / S.sum(dim=1))[fired], k(X)[fired, 0].detach())
+
+
+def _with_weights(k, w, X):
+    k.rule_weights = w
+    return k(X)[:, 0]
+
+
+def test_output_term_fields_recompute_the_sampled_covers():
+    # the tables' output terms (term_*, unit_term) are what cover_mu samples: the torch kernel
+    # recomputes the sets from them
+    from fuzzyc.compiler import lowered
+    from fuzzyc.compiler import membership_array as mfa
+    from fuzzyc.compiler.plan import build_plan
+
+    t = lowered.tables(build_plan(_mixed(aggregation="probor")), "matlab")  # one unit per rule
+    o, grid = 0, t.grid[0]
+    for u in range(t.output_units[o], t.output_units[o + 1]):
+        r = t.unit_term[u]
+        name = lowered.SHAPES[t.term_shape[r]]
+        if name == "singleton":
+            continue  # a spike at its nearest sample, not the shape's formula
+        mu = np.broadcast_to(mfa.FUNCTIONS[name](mfa.NUMPY, grid, *t.term_params[r, : t.term_n_params[r]]), grid.shape)
+        sampled = np.zeros_like(grid)
+        at = t.cover_unit[o] == u
+        sampled[np.nonzero(at)[0]] = t.cover_mu[o][at]
+        np.testing.assert_array_equal(sampled, mu)

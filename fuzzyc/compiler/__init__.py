@@ -7,7 +7,8 @@
 Stages: ``plan`` (index tables, built once) -> ``lowered`` (the plan as flat tables with named
 fields) -> an interpreter over them: the compiled loop (``loop_numba``) where it covers the
 tables, else the vectorised numpy interpreter (``interpret_numpy``) -> Kernel.
-``backend="torch"`` builds a differentiable kernel instead (``fuzzyc.compiler.torch_backend``).
+``backend="torch"`` builds a differentiable kernel over the same tables instead
+(``interpret_torch``).
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ def compile(rulebook, backend: str = "numpy", defuzz: str = "matlab", dtype=None
     require_checked(rulebook)  # a model built in Python has not met the checker: a RulebookError
     plan = build_plan(rulebook)
     if backend == "torch":
-        from fuzzyc.compiler.torch_backend import TorchKernel
+        from fuzzyc.compiler.interpret_torch import TorchKernel
 
         return TorchKernel(plan, defuzz=defuzz, dtype=dtype)
     if backend != "numpy":

@@ -35,6 +35,15 @@ Fields (``R`` membership rows, ``A`` atoms, ``M`` antecedent nodes, ``U`` units 
     Offsets: output ``o``'s units are ``output_units[o]:output_units[o + 1]``, unit ``u``'s members
     ``unit_members[u]:unit_members[u + 1]``; a unit's strength is ``combine(weight * firing)``
     over its members (antecedent ids).
+``member_rule`` [E]
+    The rule behind each member, -1 where rules were merged (then a member may stand for several
+    rules): the torch kernel of an unmerged plan weighs a member by ``rule_weights[member_rule]``.
+``output_terms`` [m + 1], ``term_shape``, ``term_params`` [T, Q], ``term_n_params`` [T], ``unit_term`` [U]
+    Every term of the fuzzy outputs (output ``o``'s are ``output_terms[o]:output_terms[o + 1]``),
+    as the rows: shape ``SHAPES[term_shape]`` (``constant`` and ``linear`` for Sugeno) with its
+    first ``term_n_params`` parameters, MATLAB order, zero padded; ``unit_term`` is each unit's
+    term. What the sampled and closed-form fields below are computed from: the torch kernel
+    recomputes them from these, so the output terms' parameters stay differentiable.
 ``cover_unit``, ``cover_mu`` [m, S, D], ``grid`` [m, S]
     The sampled output sets (``grid`` kind): at each grid sample the units whose membership is
     nonzero there and that membership, padded with unit ``U`` (strength 0) and 0.
@@ -84,7 +93,10 @@ SHAPES = (
     "linear_s",
     "linear_z",
     "points",
+    "constant",
+    "linear",
 )
+"""Membership shapes; ``constant`` and ``linear`` are Sugeno output terms only."""
 LOOP_SHAPES = frozenset(range(SHAPES.index("points")))
 """The shapes the compiled loop has a scalar form of (all but ``points``)."""
 NODE_OPS = ("and", "or", "not", "max")
@@ -142,6 +154,12 @@ class Tables(NamedTuple):
     unit_members: np.ndarray
     member_root: np.ndarray
     member_weight: np.ndarray
+    member_rule: np.ndarray
+    output_terms: np.ndarray
+    term_shape: np.ndarray
+    term_params: np.ndarray
+    term_n_params: np.ndarray
+    unit_term: np.ndarray
     cover_unit: np.ndarray
     cover_mu: np.ndarray
     grid: np.ndarray
@@ -171,6 +189,16 @@ def _i64(v, shape=None):
 def _f64(v, shape=None):
     a = np.ascontiguousarray(v, dtype=np.float64)
     return a.reshape(shape) if shape is not None else a
+
+
+def _parameter_rows(shapes):
+    """Shapes' parameters, MATLAB order, as zero-padded rows [len(shapes), max(4, longest)]
+    and each row's count."""
+    values = [[float(v) for v in s.params()] for s in shapes]
+    params = np.zeros((len(values), max([4] + [len(v) for v in values])))
+    for r, v in enumerate(values):
+        params[r, : len(v)] = v
+    return params, _i64([len(v) for v in values])
 
 
 def stacked_triangles(plan: Plan):
@@ -247,13 +275,7 @@ def _expression(e, plan: Plan, ops: list, args: list, values: list) -> int:
 def tables(plan: Plan, defuzz: str) -> Tables:
     """The plan's tables (``defuzz``: ``matlab`` or ``exact``)."""
     n_in, n_out = len(plan.inputs), len(plan.outputs)
-    width = max([4] + [len(r.shape.params()) for r in plan.rows])
-    params = np.zeros((len(plan.rows), width))
-    n_params = []
-    for r, row in enumerate(plan.rows):
-        values = [float(v) for v in row.shape.params()]
-        params[r, : len(values)] = values
-        n_params.append(len(values))
+    params, n_params = _parameter_rows([r.shape for r in plan.rows])
     for r, a, c in stacked_triangles(plan):
         params[r, 0], params[r, 2] = a, c
     sugeno = plan.system == "sugeno"
@@ -261,6 +283,7 @@ def tables(plan: Plan, defuzz: str) -> Tables:
     level_coef, level_const = [], []
     pairs_at, left, right, bands_at, subset, h0, band_width, coef, center = [0], [], [], [0], [], [], [], [], []
     exprs_at, expr_ops, expr_args, expr_values = [0], [], [], []
+    terms_at, term_shapes, member_rule, unit_term = [0], [], [], []
     for out in plan.outputs:
         first = units_at[-1]  # an output's units are numbered on from the previous outputs'
         cover, grid, kind, bands = [[] for _ in range(plan.samples)], np.zeros(plan.samples), CONSTANT, None
@@ -271,7 +294,10 @@ def tables(plan: Plan, defuzz: str) -> Tables:
             n_units = 0
         else:
             units = dz.output_units(plan, out)
-            for members in units.members:
+            unit_term.extend(terms_at[-1] + t for t in units.term)
+            term_shapes.extend(term.shape for term in out.terms)
+            for u, members in enumerate(units.members):
+                member_rule.extend(out.unit_rules[u] if out.unit_rules is not None else [-1] * len(members))
                 roots.extend(root for root, _ in members)
                 weights.extend(float(wt) for _, wt in members)
                 members_at.append(len(roots))
@@ -310,6 +336,7 @@ def tables(plan: Plan, defuzz: str) -> Tables:
         pairs_at.append(len(left))
         bands_at.append(len(subset))
         exprs_at.append(len(expr_ops))
+        terms_at.append(len(term_shapes))
         units_at.append(first + n_units)
         covers.append(cover)
         grids.append(grid)
@@ -332,6 +359,7 @@ def tables(plan: Plan, defuzz: str) -> Tables:
         DEFUZZIFIERS.index(plan.defuzzifier),
     ]
     nodes = plan.nodes
+    term_params, term_n_params = _parameter_rows(term_shapes)
     return Tables(
         input_lo=_f64([i.lo for i in plan.inputs]),
         input_hi=_f64([i.hi for i in plan.inputs]),
@@ -354,6 +382,12 @@ def tables(plan: Plan, defuzz: str) -> Tables:
         unit_members=_i64(members_at),
         member_root=_i64(roots),
         member_weight=_f64(weights),
+        member_rule=_i64(member_rule),
+        output_terms=_i64(terms_at),
+        term_shape=_i64([SHAPES.index(s.type) for s in term_shapes]),
+        term_params=term_params,
+        term_n_params=term_n_params,
+        unit_term=_i64(unit_term),
         cover_unit=cover_unit,
         cover_mu=cover_mu,
         grid=_f64(np.array(grids).reshape(n_out, plan.samples)),

@@ -1,7 +1,7 @@
 """Exact mode's torch-only step: the bisector on numpy's adaptive mesh with its gradient.
 
 The closed-form defuzzifiers of piecewise-linear sets are written once over ``xp`` in
-``exact_per_row`` (``pieces_bisector``, ``pieces_max_set``) and run on ``torch_backend.TorchRows``.
+``exact_per_row`` (``pieces_bisector``, ``pieces_max_set``) and run on ``interpret_torch.TorchRows``.
 Other sets: numpy's adaptive mesh (``exact_per_row.adaptive``, built on detached values: where a
 mesh interval starts changes no integral, so the gradient flows through the integrand alone),
 Boole's rule on it in torch, and the bisector found by numpy with its gradient from one Newton

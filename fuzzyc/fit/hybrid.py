@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import torch
 
+from fuzzyc.compiler.defuzzify import output_units
 from fuzzyc.fit.parameters import FitError
 from fuzzyc.fit.tunables import Tunables
 
@@ -42,7 +43,7 @@ def least_squares(tunables: Tunables, X: torch.Tensor, Y: torch.Tensor, outputs:
         out = next((o for o in plan.fuzzy_outputs if o.name == name), None)
         if out is None or out.index not in strengths:
             continue
-        units = kernel._outs[out.index][0]
+        units = output_units(plan, out)
         S = strengths[out.index]
         den = S.sum(dim=1)
         wbar = S if plan.defuzzifier == "wtsum" else S / torch.where(den != 0, den, torch.ones_like(den))[:, None]

@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 
 import torch
 
+from fuzzyc.compiler.interpret_torch import MEMBERSHIP_SHAPES, TorchKernel
 from fuzzyc.compiler.plan import build_plan
-from fuzzyc.compiler.torch_backend import SHAPES, TorchKernel
 from fuzzyc.fit.constraints import Projection
 from fuzzyc.fit.parameters import FitError, Parameter, all_parameters
 from fuzzyc.model import Rulebook
@@ -71,13 +71,13 @@ class Tunables:
 def _differentiable(rulebook: Rulebook, plan, defuzz: str, selected: list[Parameter]) -> None:
     """Refuse what gives no gradient to the selected parameters, naming the part."""
     for row in plan.rows:
-        if row.shape.type not in SHAPES:
+        if row.shape.type not in MEMBERSHIP_SHAPES:
             name = plan.inputs[row.input].name
             raise FitError(f"input {name}, term {row.term}: the torch backend has no {row.shape.type}() shape")
     outs = {o.name: o for o in plan.fuzzy_outputs}
     for out in plan.fuzzy_outputs:
         for t in out.terms:
-            if rulebook.system == "mamdani" and t.shape.type not in SHAPES:
+            if rulebook.system == "mamdani" and t.shape.type not in MEMBERSHIP_SHAPES:
                 raise FitError(f"output {out.name}, term {t.name}: the torch backend has no {t.shape.type}() shape")
     if rulebook.system != "mamdani" or defuzz != "matlab":
         return

@@ -1,0 +1,577 @@
+"""The torch interpreter over the lowered tables (``lowered.Tables``): the same system as
+differentiable tensor code, float64 or float32.
+
+Membership parameters are leaf tensors (``kernel.parameters()``, by ``(variable, term)`` in
+``kernel.membership``), input terms' and output terms' alike, so a rulebook can be tuned by
+gradient; inputs are differentiable too. So are the rule weights (``kernel.rule_weights``) of a
+plan built with ``merge_rules=False``. The tables say what to compute; the parameters are read
+from the leaves at each call, so the sampled and closed-form numbers the tables hold for the
+output sets (``cover_mu``, the bands) are recomputed here from the output terms (``term_*``).
+
+Vectorised as the numpy interpreter (``interpret_numpy``) is: membership rows one shape kind at a
+time (``membership_array`` on ``TorchOps``), the antecedent DAG one (level, op) run at a time, unit
+strengths by one padded reduce, the output set of all units on MATLAB's grid at once. Exact mode,
+as the numpy kernel: piecewise-linear sets between their per-row breakpoints (Gauss-Legendre,
+exact; centroid, bisector and maximising plateaus in closed form through ``exact_per_row``'s
+functions on ``TorchRows``), other sets by Boole's rule on numpy's adaptive mesh
+(``torch_exact_per_row``). torch is imported only here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import torch
+
+from fuzzyc.compiler import exact_per_row, lowered, torch_exact_per_row
+from fuzzyc.compiler import membership_array as mfa
+from fuzzyc.compiler.defuzzify import MATLAB_DEFUZZIFIERS
+from fuzzyc.compiler.input_policy import InputPolicies
+from fuzzyc.compiler.kernel import KernelInput, KernelOutput
+from fuzzyc.compiler.lowered import DEFUZZIFIERS, EXPR_OPS, NODE_OPS, OUTPUT_KINDS, SHAPES
+from fuzzyc.compiler.plan import Plan
+
+CHUNK = 4096
+GL = exact_per_row.GL
+MEMBERSHIP_SHAPES = frozenset(mfa.FUNCTIONS)
+"""The shapes the torch kernel evaluates (``fuzzyc fit`` refuses a term of any other)."""
+
+
+def _safe(d):
+    return torch.where(d == 0, torch.ones_like(d), d)
+
+
+class TorchOps:
+    """The array operations the shapes of ``membership_array`` use, for torch tensors of one
+    dtype: Python numbers become tensors of that dtype, so float32 stays float32."""
+
+    def __init__(self, dtype):
+        self.dtype = dtype
+        self._constants: dict[float, torch.Tensor] = {}  # 0.0, 0.5, 1.0: made once, read only
+
+    def _t(self, v):
+        if isinstance(v, torch.Tensor):
+            return v
+        found = self._constants.get(v)
+        if found is None:
+            found = self._constants[v] = torch.tensor(float(v), dtype=self.dtype)
+        return found
+
+    def where(self, c, a, b):
+        return torch.where(c, self._t(a), self._t(b))
+
+    def minimum(self, a, b):
+        return torch.minimum(self._t(a), self._t(b))
+
+    def maximum(self, a, b):
+        return torch.maximum(self._t(a), self._t(b))
+
+    exp = staticmethod(torch.exp)
+    abs = staticmethod(torch.abs)
+    logistic = staticmethod(torch.sigmoid)  # its backward stays finite where exp overflows
+
+    safe = staticmethod(_safe)
+
+    @staticmethod
+    def clip(x, lo, hi):
+        return torch.clamp(x, lo, hi)
+
+    def interp(self, x, xs, ys):
+        """Piecewise-linear through (xs, ys), constant beyond the ends (segment by segment:
+        ``points`` terms are rare, and torch has no interp)."""
+        y = torch.zeros_like(x) + ys[0]
+        for i in range(len(xs) - 1):
+            inside = (x >= xs[i]) & (x <= xs[i + 1])
+            t = (x - xs[i]) / self.safe(xs[i + 1] - xs[i])
+            y = torch.where(inside, ys[i] + (ys[i + 1] - ys[i]) * t, y)
+        return torch.where(x >= xs[-1], ys[-1] + 0 * x, y)
+
+
+class TorchRows(TorchOps):
+    """Row-wise operations on [B, K] tensors, for the defuzzifiers ``exact_per_row`` writes once
+    over ``xp`` (numpy: ``exact_per_row.NumpyRows``)."""
+
+    sqrt = staticmethod(torch.sqrt)
+    isfinite = staticmethod(torch.isfinite)
+
+    @staticmethod
+    def rowsum(x):
+        return x.sum(dim=1)
+
+    @staticmethod
+    def rowmax(x):
+        return x.amax(dim=1, keepdim=True)
+
+    @staticmethod
+    def rowmin(x):
+        return x.amin(dim=1, keepdim=True)
+
+    @staticmethod
+    def rowany(x):
+        return x.any(dim=1)
+
+    @staticmethod
+    def cumsum(x):
+        return torch.cumsum(x, dim=1)
+
+    @staticmethod
+    def cat(xs):
+        return torch.cat(xs, dim=1)
+
+    @staticmethod
+    def first(mask):
+        """Each row's first True (0 where none)."""
+        return torch.argmax(mask.to(torch.int8), dim=1)
+
+    @staticmethod
+    def pick(x, k):
+        """x[row, k[row]] for each row."""
+        return x.gather(1, (k % x.shape[1])[:, None])[:, 0]
+
+
+def _long(v):
+    return torch.as_tensor(np.asarray(v, dtype=np.int64))
+
+
+def _by_shape(codes, keys):
+    """Rows grouped by shape kind: [(shape name, positions, their keys)], and the order that puts
+    the groups' concatenated columns back in row order (None where it already is)."""
+    groups, order = [], []
+    for code in sorted({int(c) for c in codes}):
+        rows = [r for r, c in enumerate(codes) if int(c) == code]
+        if SHAPES[code] == "points":  # a variable number of parameters: one group per row
+            groups.extend(("points", [r], [keys[r]]) for r in rows)
+        else:
+            groups.append((SHAPES[code], rows, [keys[r] for r in rows]))
+        order.extend(rows)
+    back = np.argsort(order)
+    return groups, None if np.array_equal(back, np.arange(len(back))) else _long(back)
+
+
+class TorchKernel:
+    """``kernel(X)`` or ``kernel(**tensors)`` like the numpy Kernel; returns a tensor. Built once
+    per kernel: the constructor turns the tables into the index tensors each call uses."""
+
+    def __init__(self, plan: Plan, defuzz: str = "matlab", dtype=None, requires_grad: bool = True):
+        self.plan, self.defuzz, self.backend = plan, defuzz, "torch"
+        self.dtype = dtype or torch.float64
+        self._ops = TorchRows(self.dtype)
+        self.inputs = tuple(KernelInput(i.name, i.signal, i.range, i.policy) for i in plan.inputs)
+        self.outputs = tuple(KernelOutput(o.name, o.range) for o in plan.outputs)
+        self.source = None
+        self._names = tuple(i.name for i in plan.inputs)
+        self._policies = pol = InputPolicies.from_plan(plan)
+        self._policy_bounds = tuple(self._f(b) for b in (pol.lo, pol.clip_lo, pol.clip_hi))
+        t = self.tables = lowered.tables(plan, defuzz)
+        codes = [int(c) for c in t.codes]
+        self.and_prod, self.or_probor, self.impl_prod, self.aggregation, self.add, self.defuzzifier = codes
+        # Leaves: the input terms the rules read (their shapes as the plan has them: ``row_params``
+        # holds the compiled loop's form of a triangle shoulder), then the output terms units use.
+        # Evaluation reads ``self.membership[key]``, so replacing an entry evaluates other parameters.
+        self.membership: dict[tuple[str, str], torch.Tensor] = {}
+
+        def leaf(key, values):
+            if key not in self.membership:
+                self.membership[key] = torch.tensor(values, dtype=self.dtype, requires_grad=requires_grad)
+            return key
+
+        row_keys = [leaf((plan.inputs[r.input].name, r.term), [float(v) for v in r.shape.params()]) for r in plan.rows]
+        term_keys = [None] * len(t.term_shape)
+        for out in plan.fuzzy_outputs:
+            first = int(t.output_terms[out.index])
+            for k, term in enumerate(out.terms):
+                term_keys[first + k] = (out.name, term.name)
+        for term in t.unit_term:
+            r = int(term)
+            leaf(term_keys[r], [float(v) for v in t.term_params[r, : t.term_n_params[r]]])
+        self._unit_keys = [term_keys[int(r)] for r in t.unit_term]
+        # membership rows, one stacked call per shape kind, then atoms
+        self._kinds, self._row_order = _by_shape(t.row_shape, row_keys)
+        self._kind_inputs = [_long(t.row_input[rows]) for _, rows, _ in self._kinds]
+        A, M = len(t.atom_row), len(t.node_op)
+        self._plain = A == len(t.row_input) and np.array_equal(t.atom_row, np.arange(A))
+        self._atom_row = _long(t.atom_row)
+        self._power = self._f(t.atom_power).reshape(-1, 1) if np.any(t.atom_power != 1.0) else None
+        self._negated = torch.as_tensor(t.atom_negated != 0).reshape(-1, 1) if np.any(t.atom_negated) else None
+        # antecedent nodes: runs of one (level, op), each one stacked operation
+        self._groups, k = [], 0
+        while k < M:
+            j = k
+            while j < M and t.node_level[j] == t.node_level[k] and t.node_op[j] == t.node_op[k]:
+                j += 1
+            op = NODE_OPS[int(t.node_op[k])]
+            self._groups.append((op, _long(t.node_a[k:j]), _long(t.node_b[k:j]) if op != "not" else None))
+            k = j
+        # unit strengths: members padded to the largest unit with the zero row after the work rows
+        U = self.n_units = len(t.unit_members) - 1
+        depth = int(np.diff(t.unit_members).max()) if U else 0
+        index = np.full((depth, U), A + M, dtype=np.int64)
+        scale, rules, real = np.zeros((depth, U, 1)), np.zeros((depth, U), dtype=np.int64), np.zeros((depth, U, 1))
+        for u in range(U):
+            first, last = t.unit_members[u], t.unit_members[u + 1]
+            index[: last - first, u] = t.member_root[first:last]
+            scale[: last - first, u, 0] = t.member_weight[first:last]
+            rules[: last - first, u] = t.member_rule[first:last]
+            real[: last - first, u, 0] = 1.0
+        self._member_index = _long(index)
+        self._member_scale = self._f(scale) if np.any(scale[index != A + M] != 1.0) else None
+        # rule weights as one leaf tensor where every member is one rule (merge_rules=False);
+        # merged plans keep their weights as constants
+        self.rule_weights = None
+        if all(o.unit_rules is not None for o in plan.fuzzy_outputs):
+            weights = [r.weight for r in plan.rules]
+            self.rule_weights = torch.tensor(weights, dtype=self.dtype, requires_grad=requires_grad)
+            self._member_rule, self._member_real = _long(rules), self._f(real)
+        self._exact_tables = exact_per_row.tables(plan) if defuzz == "exact" else {}
+        self._steps = [self._output(int(o)) for o in t.output_order]
+
+    def _f(self, v):
+        return torch.as_tensor(np.asarray(v, dtype=np.float64), dtype=self.dtype)
+
+    def _output(self, o):
+        """(method, output, what it reads) for output ``o``."""
+        t = self.tables
+        kind = OUTPUT_KINDS[int(t.output_kind[o])]
+        units = slice(int(t.output_units[o]), int(t.output_units[o + 1]))
+        if kind != "expression" and units.stop == units.start:
+            return self._constant, o, None
+        keys = self._unit_keys[units]
+        shapes = [SHAPES[int(t.term_shape[r])] for r in t.unit_term[units]]
+        if kind == "expression":
+            first, last = int(t.output_exprs[o]), int(t.output_exprs[o + 1])
+            program = [
+                (EXPR_OPS[int(t.expr_op[k])], *(int(a) for a in t.expr_arg[k]), float(t.expr_value[k]))
+                for k in range(first, last)
+            ]
+            return self._expression, o, (first, program)
+        if kind == "sugeno":
+            return self._sugeno, o, (units, keys, [s == "linear" for s in shapes])
+        data = (units, _by_shape(t.term_shape[t.unit_term[units]], keys), shapes, keys)
+        if kind == "grid":
+            singletons = [u for u, s in enumerate(shapes) if s == "singleton"]
+            return self._grid, o, (*data, self._f(t.grid[o]), singletons)
+        return self._exact, o, data  # bands or rows: the closed form needs the terms' vertices here
+
+    def parameters(self):
+        return list(self.membership.values())
+
+    def __repr__(self):
+        return f"<fuzzyc TorchKernel {self.plan.name!r}, {self.defuzz}>"
+
+    # --- binding and policies ---
+
+    def __call__(self, *args, **signals):
+        Xp, blank = self._bind(args, signals)
+        outs = [self._evaluate(Xp[:, s : s + CHUNK]) for s in range(0, Xp.shape[1], CHUNK)]
+        Y = torch.cat(outs, dim=0) if outs else torch.zeros((0, len(self.outputs)), dtype=self.dtype)
+        if bool(blank.any()):
+            Y = torch.where(blank[:, None], torch.full_like(Y, float("nan")), Y)
+        return Y[:, 0] if len(self.outputs) == 1 else Y
+
+    def unit_strengths(self, *args, **signals):
+        """(inputs after their policies [B, n], rows the 'nan' policy blanks [B], {fuzzy output
+        index: unit strengths [B, units]}): what a Sugeno output's consequents are weighted by
+        (ANFIS's least-squares step)."""
+        Xp, blank = self._bind(args, signals)
+        S = self._strengths(Xp)
+        t = self.tables
+        units = {
+            o.index: slice(int(t.output_units[o.index]), int(t.output_units[o.index + 1]))
+            for o in self.plan.fuzzy_outputs
+        }
+        return Xp.T, blank, {j: S[u].T for j, u in units.items() if u.stop > u.start}
+
+    def _bind(self, args, signals):
+        """Inputs as one tensor [n, B] after the range policies, and the rows the 'nan' policy blanks."""
+        if args and signals:
+            raise TypeError("pass either one tensor X of shape [B, n_inputs] or keyword tensors, not both")
+        n = len(self._names)
+        if args:
+            X = torch.as_tensor(args[0], dtype=self.dtype)
+            if X.ndim != 2 or X.shape[1] != n:
+                raise ValueError(f"X must have shape [B, {n}] (inputs: {', '.join(self._names)}), got {tuple(X.shape)}")
+        else:
+            missing = [k for k in self._names if k not in signals]
+            extra = sorted(set(signals) - set(self._names))
+            if missing or extra:
+                raise TypeError(f"kernel inputs are {', '.join(self._names)}: missing {missing}, unknown {extra}")
+            cols = [torch.as_tensor(signals[k], dtype=self.dtype) for k in self._names]
+            cols = torch.broadcast_tensors(*cols)
+            X = torch.stack([c.reshape(-1) for c in cols], dim=1)
+        Xp, blank = self._policies.apply(self._ops, X.T, self._policy_bounds)
+        return Xp, torch.zeros(X.shape[0], dtype=torch.bool) if blank is None else blank
+
+    # --- evaluation: X [n, B] after the policies ---
+
+    def _shapes(self, groups, x):
+        """Membership of each group's rows at x ([rows, B] per group, or one shared [P, 1]) ->
+        [rows, ...], rows in the order the groups were made from."""
+        kinds, back = groups
+        vals = []
+        for (name, rows, keys), xs in zip(kinds, x):
+            params = torch.stack([self.membership[k] for k in keys], dim=0)[:, :, None]  # [rows, k, 1]
+            vals.append(mfa.FUNCTIONS[name](self._ops, xs, *params.unbind(1)).expand(len(rows), -1))
+        out = torch.cat(vals, dim=0) if len(vals) > 1 else vals[0]
+        return out if back is None else out[back]
+
+    def _strengths(self, X):
+        """Unit strengths [U, B]: memberships, atoms, the antecedent nodes, each unit's members."""
+        B = X.shape[1]
+        if len(self._kinds):
+            W = self._shapes((self._kinds, self._row_order), [X[inputs] for inputs in self._kind_inputs])
+        else:
+            W = torch.zeros((0, B), dtype=self.dtype)
+        if not self._plain:
+            W = W[self._atom_row]
+        if self._power is not None:
+            W = W**self._power
+        if self._negated is not None:
+            W = torch.where(self._negated, 1.0 - W, W)
+        for op, a, b in self._groups:
+            left = W[a]
+            if op == "not":
+                val = 1.0 - left
+            elif op == "max" or (op == "or" and not self.or_probor):
+                val = torch.maximum(left, W[b])
+            elif op == "or":
+                right = W[b]
+                val = left + right - left * right
+            elif self.and_prod:
+                val = left * W[b]
+            else:
+                val = torch.minimum(left, W[b])
+            W = torch.cat([W, val], dim=0)
+        if not self.n_units:
+            return W[:0]
+        F = torch.cat([W, torch.zeros((1, B), dtype=self.dtype)], dim=0)[self._member_index]  # [slot, U, B]
+        if self.rule_weights is not None:  # each member's own rule's weight, 0 for padding
+            F = F * (self.rule_weights[self._member_rule][:, :, None] * self._member_real)
+        elif self._member_scale is not None:
+            F = F * self._member_scale
+        return F.sum(dim=0) if self.add else F.amax(dim=0)
+
+    def _evaluate(self, X):
+        S = self._strengths(X)
+        OUT = [None] * len(self.outputs)
+        for step, o, data in self._steps:
+            OUT[o] = step(o, data, X, S, OUT)
+        return torch.stack(OUT, dim=1)
+
+    def _no_fire(self, o, B):
+        return torch.full((B,), float(self.tables.no_fire[o]), dtype=self.dtype)
+
+    def _constant(self, o, data, X, S, OUT):
+        return self._no_fire(o, X.shape[1])
+
+    def _unit_mu(self, groups, Y):
+        """Each unit's membership at points Y [..., P] -> [..., units, P]."""
+        flat = Y.reshape(1, -1)
+        mu = self._shapes(groups, [flat] * len(groups[0]))  # [units, N]
+        return mu.reshape(mu.shape[0], *Y.shape).movedim(0, -2)
+
+    def _aggregate(self, S, M):
+        """S [B, U], M [B or 1, U, P] -> aggregated set [B, P]."""
+        V = S[:, :, None] * M if self.impl_prod else torch.minimum(S[:, :, None], M)
+        if self.aggregation == 0:
+            return V.amax(dim=1)
+        if self.aggregation == 1:
+            return V.sum(dim=1)
+        # a + b - a*b folded over the units, as numpy does: 1 - prod(1 - v) loses all of a
+        # strength below 1e-16 (and most of one at 1e-12) to rounding in 1 - v
+        acc = V[:, 0]
+        for u in range(1, V.shape[1]):
+            acc = acc + V[:, u] - acc * V[:, u]
+        return acc
+
+    def _grid(self, o, data, X, S, OUT):
+        units, groups, _, keys, grid, singletons = data
+        M = self._unit_mu(groups, grid)  # [U, G]
+        if singletons:  # a singleton is a spike at its nearest sample
+            at = torch.stack([self.membership[keys[u]][0] for u in singletons]).detach()
+            spikes = torch.zeros((len(singletons), len(grid)), dtype=self.dtype)
+            spikes[torch.arange(len(singletons)), torch.argmin(torch.abs(grid[None, :] - at[:, None]), dim=1)] = 1.0
+            M = M.index_copy(0, _long(singletons), spikes)
+        AGG = self._aggregate(S[units].T, M[None])  # [B, G]
+        method = DEFUZZIFIERS[self.defuzzifier]
+        no_fire = self._no_fire(o, X.shape[1])
+        if method == "centroid":
+            den = AGG.sum(dim=1)
+            value = (AGG @ grid) / torch.where(den > 0, den, torch.ones_like(den))
+            return torch.where(den > 0, value, no_fire)
+        res = np.empty(AGG.shape[0])  # read off the grid in numpy: no gradient
+        MATLAB_DEFUZZIFIERS[method](AGG.detach().numpy().T, grid.numpy(), float(self.tables.no_fire[o]), res)
+        return torch.as_tensor(res, dtype=self.dtype)
+
+    def _sugeno(self, o, data, X, S, OUT):
+        units, keys, linear = data
+        Z = torch.stack(
+            [
+                X.T @ self.membership[k][:-1] + self.membership[k][-1]
+                if lin
+                else self.membership[k][0].expand(X.shape[1])
+                for k, lin in zip(keys, linear)
+            ]
+        )  # each unit's output level [U, B]
+        S = S[units]
+        num, den = (S * Z).sum(dim=0), S.sum(dim=0)
+        value = (
+            num if DEFUZZIFIERS[self.defuzzifier] == "wtsum" else num / torch.where(den != 0, den, torch.ones_like(den))
+        )
+        return torch.where(den != 0, value, self._no_fire(o, X.shape[1]))
+
+    def _expression(self, o, data, X, S, OUT):
+        first, program = data
+        values = []
+        for op, a, b, c, number in program:
+            if op == "number":
+                v = torch.tensor(number, dtype=torch.float64)
+            elif op == "input":
+                v = X[a]
+            elif op == "output":
+                v = OUT[a]
+            else:
+                a, b, c = (values[i - first] if i >= 0 else None for i in (a, b, c))
+                v = _EXPRESSION_OPS[op](a, b, c)
+            values.append(v)
+        return values[-1] + torch.zeros(X.shape[1], dtype=self.dtype)
+
+    def _exact(self, o, data, X, S, OUT):
+        units, groups, shapes, keys = data
+        S = S[units].T  # [B, U]
+        params = [self.membership[k] for k in keys]
+        t = self._exact_tables[o]
+        out = self.plan.outputs[o]
+        if t.segments is None:
+            return self._exact_mesh(S, groups, params, out, t)
+        lo, hi = out.lo, out.hi
+        B = S.shape[0]
+        segs = []  # (unit, x0, y0, x1, y1) as tensors
+        points = [torch.tensor([lo, hi], dtype=self.dtype)]
+        edge = torch.tensor([lo - 1.0, hi + 1.0], dtype=self.dtype)
+        for u, (s, prm) in enumerate(zip(shapes, params)):
+            vs = [(x, torch.as_tensor(y, dtype=self.dtype)) for x, y in mfa.vertices(s, prm)]
+            # beyond its ends a shape keeps its end values: flat segments out to the range ends
+            vs = [(torch.minimum(vs[0][0], edge[0]), vs[0][1])] + vs + [(torch.maximum(vs[-1][0], edge[1]), vs[-1][1])]
+            points.append(torch.stack([v[0] for v in vs]))
+            for (x0, y0), (x1, y1) in zip(vs[:-1], vs[1:]):
+                segs.append((u, x0, y0, x1, y1))
+        cand = [torch.cat(points).clamp(lo, hi).expand(B, -1)]
+        levels = S  # [B, U]
+        # all segments at once (one op per step, not one per segment or pair)
+        unit = torch.tensor([sg[0] for sg in segs])
+        x0, y0, x1, y1 = (torch.stack([sg[k] for sg in segs]) for k in range(1, 5))
+        dy = y1 - y0
+        xlo, xhi = torch.minimum(x0, x1), torch.maximum(x0, x1)
+        if not self.impl_prod:
+            # where each segment meets a clip level: every unit's (max) or its own (sum, probor)
+            inv = (x1 - x0) / _safe(dy)
+            lv = levels[:, None, :] if self.aggregation == 0 else levels[:, unit][:, :, None]
+            y = x0[None, :, None] + (lv - y0[None, :, None]) * inv[None, :, None]  # [B, n_seg, U or 1]
+            ok = (dy != 0)[None, :, None] & (y > xlo[None, :, None]) & (y < xhi[None, :, None])
+            cand.append(torch.where(ok, y, torch.full_like(y, lo)).reshape(B, -1))
+        if self.aggregation == 0:
+            # where two units' (scaled) segments cross
+            ia, ib = torch.triu_indices(len(segs), len(segs), 1)
+            keep = unit[ia] != unit[ib]
+            ia, ib = ia[keep], ib[keep]
+            if len(ia):
+                k = dy / _safe(x1 - x0)
+                ka, kb = k[ia], k[ib]
+                ca, cb = y0[ia] - ka * x0[ia], y0[ib] - kb * x0[ib]
+                if self.impl_prod:
+                    sa, sb = levels[:, unit[ia]], levels[:, unit[ib]]
+                else:  # unscaled segments: the crossings are the same for every row
+                    sa = sb = torch.ones((1, len(ia)), dtype=self.dtype)
+                den = sa * ka - sb * kb
+                y = (sb * cb - sa * ca) / _safe(den)
+                ok = (den != 0) & (y > torch.maximum(xlo[ia], xlo[ib])) & (y < torch.minimum(xhi[ia], xhi[ib]))
+                if self.impl_prod:
+                    cand.append(torch.where(ok, y, torch.full_like(y, lo)))
+                else:  # keep only the crossings that exist: fewer breakpoints per row
+                    cand.append(y[ok][None, :].expand(B, -1))
+        P = torch.sort(torch.cat([c if c.ndim == 2 else c[:, None] for c in cand], dim=1).clamp(lo, hi), dim=1).values
+        a, b = P[:, :-1], P[:, 1:]
+        h = b - a
+        c = (lo + hi) / 2
+        no_fire = torch.full((B,), out.no_fire, dtype=self.dtype)
+        if self.aggregation == 2:
+            # between breakpoints a polynomial of degree n_units: Gauss-Legendre, exact
+            nodes, weights = np.polynomial.legendre.leggauss((len(shapes) + 3) // 2)
+            nodes, weights = self._f((nodes + 1) / 2), self._f(weights / 2)
+            Y = a[:, :, None] + h[:, :, None] * nodes  # [B, K, n]
+            K, n = Y.shape[1], Y.shape[2]
+            mu = self._aggregate(S, self._unit_mu(groups, Y.reshape(B, K * n))).reshape(B, K, n)
+            area = (h * (mu @ weights)).sum(dim=1)
+            moment = (h * ((mu * (Y - c)) @ weights)).sum(dim=1)
+            value = c + moment / torch.where(area > 0, area, torch.ones_like(area))
+            return torch.where(area > 0, value, no_fire)
+        G = torch.cat([a + GL[0] * h, a + GL[1] * h], dim=1)  # [B, 2K]
+        mu = self._aggregate(S, self._unit_mu(groups, G))  # [B, 2K]
+        K = a.shape[1]
+        f1, f2 = mu[:, :K], mu[:, K:]
+        method = DEFUZZIFIERS[self.defuzzifier]
+        if method == "centroid":
+            area = (h * (f1 + f2) / 2).sum(dim=1)
+            moment = (h * ((G[:, :K] - c) * f1 + (G[:, K:] - c) * f2) / 2).sum(dim=1)
+            value = c + moment / torch.where(area > 0, area, torch.ones_like(area))
+            return torch.where(area > 0, value, no_fire)
+        # the line through the two Gauss points, at the interval ends (as exact_per_row._pieces)
+        d = (f2 - f1) / (GL[1] - GL[0])
+        e0, e1 = f1 - GL[0] * d, f1 + (1 - GL[0]) * d
+        pieces = h * (e0 + e1) / 2
+        total = pieces.sum(dim=1)
+        if method == "bisector":
+            return torch.where(
+                total > 0, exact_per_row.pieces_bisector(self._ops, a, h, e0, e1, pieces, total), no_fire
+            )
+        fired = torch.maximum(e0, e1).amax(dim=1) > 0
+        return torch.where(fired, exact_per_row.pieces_max_set(self._ops, a, b, e0, e1, method), no_fire)
+
+    def _exact_mesh(self, S, groups, params, out, t):
+        """Smooth terms (or probor with a defuzzifier other than the centroid): Boole's rule on
+        the mesh numpy's adaptive Simpson settles on for these rows and parameters."""
+        current = []
+        for s, prm in zip(t.shapes, params):
+            values = [float(v) for v in prm.detach().tolist()]
+            current.append(s if values == [float(v) for v in s.params()] else s.from_params(values))
+        mesh_tables = dataclasses.replace(t, shapes=tuple(current))
+        S_np = S.detach().cpu().numpy().T.astype(float)
+        _, _, intervals, mesh_f = exact_per_row.adaptive(S_np, mesh_tables)
+        mesh = exact_per_row.sorted_mesh(intervals, mesh_f)
+        B = S.shape[0]
+        no_fire = torch.full((B,), out.no_fire, dtype=self.dtype)
+        method = DEFUZZIFIERS[self.defuzzifier]
+        if method in ("mom", "som", "lom"):  # positions on the set, read in numpy: no gradient
+            value, fired = exact_per_row.mesh_max_set(S_np, mesh_tables, *mesh)
+            return torch.where(torch.as_tensor(fired), torch.as_tensor(value, dtype=self.dtype), no_fire)
+        a, h = self._f(mesh[0]), self._f(mesh[1])
+        pts = a[None, :] + h[None, :] * torch.linspace(0.0, 1.0, 5, dtype=self.dtype)[:, None]  # [5, K]
+        mu = self._aggregate(S, self._unit_mu(groups, pts.reshape(-1))[None]).reshape(B, 5, -1)
+        boole = self._f(exact_per_row.BOOLE)
+        pieces = h * torch.einsum("bjk,j->bk", mu, boole)
+        area = pieces.sum(dim=1)
+        if method == "centroid":
+            c = (out.lo + out.hi) / 2
+            moment = (mu * (boole[:, None] * h[None, :] * (pts - c))).sum(dim=(1, 2))
+            value = c + moment / torch.where(area > 0, area, torch.ones_like(area))
+            return torch.where(area > 0, value, no_fire)
+        return torch.where(area > 0, torch_exact_per_row.mesh_bisector(mesh, mu, h, pieces, area), no_fire)
+
+
+_EXPRESSION_OPS = {
+    "negate": lambda a, b, c: -a,
+    "+": lambda a, b, c: a + b,
+    "-": lambda a, b, c: a - b,
+    "*": lambda a, b, c: a * b,
+    "/": lambda a, b, c: a / b,
+    "^": lambda a, b, c: a**b,
+    "abs": lambda a, b, c: torch.abs(a),
+    "sqrt": lambda a, b, c: torch.sqrt(a),
+    "exp": lambda a, b, c: torch.exp(a),
+    "log": lambda a, b, c: torch.log(a),
+    "tanh": lambda a, b, c: torch.tanh(a),
+    "min": lambda a, b, c: torch.minimum(a, b),
+    "max": lambda a, b, c: torch.maximum(a, b),
+    "clip": lambda a, b, c: torch.minimum(torch.maximum(a, b), c),
+}
