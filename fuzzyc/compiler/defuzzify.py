@@ -2,13 +2,12 @@
 
 An output is aggregated from *units*: its terms when rules can be merged per term before the
 grid (max aggregation, or sum with prod implication: ``agg(impl(w_r, mu_t))`` over the rules
-of one term is ``impl(agg(w_r), mu_t)``), otherwise one unit per (rule, term) pair.
+of one term is ``impl(agg(w_r), mu_t)``), otherwise one unit per (rule, term) pair
+(``FuzzyOutputPlan.units``).
 ``grid_tables`` samples the units' memberships on the grid (the lowered form's covers).
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -24,24 +23,11 @@ def matlab_grid(lo: float, hi: float, n: int) -> np.ndarray:
     return y
 
 
-@dataclass(frozen=True)
-class Units:
-    """What an output aggregates: unit ``u`` is term ``term[u]`` with strength
-    ``agg(weight * firing)`` over ``members[u]``, a tuple of (antecedent root id, weight)."""
-
-    term: tuple[int, ...]
-    members: tuple[tuple[tuple[int, float], ...], ...]
-
-
-def output_units(plan: Plan, out: FuzzyOutputPlan) -> Units:
-    return Units(tuple(t for t, _ in out.units), tuple(entries for _, entries in out.units))
-
-
-def grid_tables(plan: Plan, out: FuzzyOutputPlan, units: Units):
+def grid_tables(plan: Plan, out: FuzzyOutputPlan):
     """(grid, unit memberships on the grid [n_units, S])."""
     grid = matlab_grid(out.lo, out.hi, plan.samples)
     term_mu = np.array([mfn.on_grid(t.shape, grid) for t in out.terms]).reshape(len(out.terms), len(grid))
-    mu = term_mu[list(units.term)] if units.term else np.zeros((0, len(grid)))
+    mu = term_mu[list(out.unit_terms)] if out.units else np.zeros((0, len(grid)))
     return grid, mu
 
 

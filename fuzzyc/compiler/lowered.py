@@ -293,16 +293,15 @@ def tables(plan: Plan, defuzz: str) -> Tables:
             no_fire.append(np.nan)
             n_units = 0
         else:
-            units = dz.output_units(plan, out)
-            unit_term.extend(terms_at[-1] + t for t in units.term)
+            unit_term.extend(terms_at[-1] + t for t in out.unit_terms)
             term_shapes.extend(term.shape for term in out.terms)
-            for u, members in enumerate(units.members):
+            for u, (_, members) in enumerate(out.units):
                 member_rule.extend(out.unit_rules[u] if out.unit_rules is not None else [-1] * len(members))
                 roots.extend(root for root, _ in members)
                 weights.extend(float(wt) for _, wt in members)
                 members_at.append(len(roots))
-            n_units = len(units.term)
-            shapes = [out.terms[t].shape for t in units.term]
+            n_units = len(out.units)
+            shapes = [out.terms[t].shape for t in out.unit_terms]
             for s in shapes:
                 if sugeno:
                     lin = s.type == "linear"
@@ -315,7 +314,7 @@ def tables(plan: Plan, defuzz: str) -> Tables:
                 kind = SUGENO if n_units else CONSTANT
             elif defuzz == "matlab":
                 kind = GRID
-                grid, mu = dz.grid_tables(plan, out, units)
+                grid, mu = dz.grid_tables(plan, out)
                 cover = [[(first + u, mu[u, i]) for u in np.flatnonzero(mu[:, i])] for i in range(mu.shape[1])]
             elif n_units:
                 bands = _bands(plan, out, shapes)

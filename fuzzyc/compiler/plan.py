@@ -90,10 +90,11 @@ class FuzzyOutputPlan:
     range: tuple[float, float]
     terms: tuple[TermPlan, ...]
     no_fire: float
-    rules: tuple[tuple[int, int], ...]  # (rule index, term index), grouped by term
     units: tuple[tuple[int, tuple[tuple[int, float], ...]], ...] = ()
-    """What the kernel aggregates: (term, ((root, weight), ...)) per unit. With max aggregation a
-    unit is a term and its roots are the term's rules after merging; otherwise see ``reducible``."""
+    """What the kernel aggregates: (term, ((root, weight), ...)) per unit; a unit's strength is
+    ``agg(weight * firing)`` over its entries. A unit is a term where rules can be grouped by term
+    before the grid (max aggregation, where its roots are the term's rules after merging; sum
+    with prod; Sugeno), otherwise one (rule, term) pair."""
     unit_rules: tuple[tuple[int, ...], ...] | None = None
     """Per unit, the rule behind each of its entries; None where rules were merged (then an
     entry may stand for several rules and a rule's weight is not its own)."""
@@ -106,6 +107,10 @@ class FuzzyOutputPlan:
     def hi(self) -> float:
         return float(self.range[1])
 
+    @property
+    def unit_terms(self) -> tuple[int, ...]:
+        return tuple(t for t, _ in self.units)
+
 
 @dataclass(frozen=True)
 class ExpressionOutputPlan:
@@ -113,7 +118,6 @@ class ExpressionOutputPlan:
     name: str
     range: tuple[float, float] | None
     expression: object
-    reads: tuple[tuple[str, int], ...]  # ("input" | "output", index)
 
 
 @dataclass(frozen=True)
@@ -142,12 +146,6 @@ class Plan:
     @property
     def fuzzy_outputs(self) -> tuple[FuzzyOutputPlan, ...]:
         return tuple(o for o in self.outputs if isinstance(o, FuzzyOutputPlan))
-
-    @property
-    def reducible(self) -> bool:
-        """Whether rules may be merged per output term before the grid: max aggregation with
-        either implication, or sum aggregation with prod (both distribute over the term)."""
-        return self.aggregation == "max" or (self.aggregation == "sum" and self.implication == "prod")
 
 
 def _rule_text(rule) -> str:
@@ -442,9 +440,9 @@ def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES, merge_rules: 
     weights = [float(r.weight) for r in rule_models]
     mamdani = rulebook.system == "mamdani"
     merge = mamdani and ops.aggregation == "max" and merge_rules
-    by_term = (
-        mamdani and ops.aggregation == "max" or (ops.aggregation == "sum" and ops.implication == "prod") or not mamdani
-    )
+    # rules grouped by term before the grid where agg(impl(w_r, mu_t)) over a term's rules is
+    # impl(agg(w_r), mu_t): max with either implication, sum with prod; Sugeno sums levels
+    by_term = not mamdani or ops.aggregation == "max" or (ops.aggregation == "sum" and ops.implication == "prod")
 
     # Units per fuzzy output, as trees: what the kernel aggregates.
     unit_trees: dict[int, list[tuple[int, list[tuple[object, float]]]]] = {}
@@ -558,9 +556,6 @@ def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES, merge_rules: 
     outputs = []
     for j, o in enumerate(rulebook.outputs):
         if isinstance(o, FuzzyOutput):
-            pairs = sorted(
-                ((r.index, t) for r in rules for (oo, t) in r.consequents if oo == j), key=lambda p: (p[1], p[0])
-            )
             for term in o.terms:
                 sugeno_shape = isinstance(term.membership, (Constant, Linear))
                 if sugeno_shape != (rulebook.system == "sugeno"):
@@ -581,31 +576,18 @@ def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES, merge_rules: 
                     (lo, hi),
                     tuple(TermPlan(t.name, t.membership) for t in o.terms),
                     float(o.no_fire_value),
-                    tuple(pairs),
                     units,
                     None if rules_of_units[j] is None else tuple(rules_of_units[j]),
                 )
             )
         else:
-            reads = []
             for n in ex.names(o.expression):
-                if n.name in b.inputs:
-                    reads.append(("input", b.inputs[n.name]))
-                elif n.name in out_index:
-                    reads.append(("output", out_index[n.name]))
-                else:
+                if n.name not in b.inputs and n.name not in out_index:
                     raise PlanError(
                         f"expression output '{o.name}' reads '{n.name}', which is neither an input nor an output"
                     )
-            outputs.append(
-                ExpressionOutputPlan(
-                    j,
-                    o.name,
-                    None if o.range is None else (float(o.range[0]), float(o.range[1])),
-                    o.expression,
-                    tuple(reads),
-                )
-            )
+            rng = None if o.range is None else (float(o.range[0]), float(o.range[1]))
+            outputs.append(ExpressionOutputPlan(j, o.name, rng, o.expression))
 
     return Plan(
         name=rulebook.name,

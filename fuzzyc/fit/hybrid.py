@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import torch
 
-from fuzzyc.compiler.defuzzify import output_units
 from fuzzyc.fit.parameters import FitError
 from fuzzyc.fit.tunables import Tunables
 
@@ -43,7 +42,6 @@ def least_squares(tunables: Tunables, X: torch.Tensor, Y: torch.Tensor, outputs:
         out = next((o for o in plan.fuzzy_outputs if o.name == name), None)
         if out is None or out.index not in strengths:
             continue
-        units = output_units(plan, out)
         S = strengths[out.index]
         den = S.sum(dim=1)
         wbar = S if plan.defuzzifier == "wtsum" else S / torch.where(den != 0, den, torch.ones_like(den))[:, None]
@@ -51,7 +49,7 @@ def least_squares(tunables: Tunables, X: torch.Tensor, Y: torch.Tensor, outputs:
         ones = torch.ones((X.shape[0], 1), dtype=X.dtype)
         features = torch.cat([Xp, ones], dim=1)  # [B, n + 1]: a linear term's c . x + k
         columns, slots = [], []
-        for u, t in enumerate(units.term):
+        for u, t in enumerate(out.unit_terms):
             key = (name, out.terms[t].name)
             prm = kernel.membership[key]
             f = features if out.terms[t].shape.type == "linear" else ones
