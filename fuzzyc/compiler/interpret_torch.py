@@ -205,25 +205,24 @@ class TorchKernel:
             k = j
         # unit strengths: members padded to the largest unit with the zero row after the work rows
         U = self.n_units = len(t.unit_members) - 1
-        depth = int(np.diff(t.unit_members).max()) if U else 0
-        index = np.full((depth, U), A + M, dtype=np.int64)
-        scale, rules, real = np.zeros((depth, U, 1)), np.zeros((depth, U), dtype=np.int64), np.zeros((depth, U, 1))
-        for u in range(U):
-            first, last = t.unit_members[u], t.unit_members[u + 1]
-            index[: last - first, u] = t.member_root[first:last]
-            scale[: last - first, u, 0] = t.member_weight[first:last]
-            rules[: last - first, u] = t.member_rule[first:last]
-            real[: last - first, u, 0] = 1.0
+        sizes = np.diff(t.unit_members)
+        unit = np.repeat(np.arange(U), sizes)
+        slot = np.arange(len(unit)) - np.repeat(t.unit_members[:-1], sizes)  # each member's place in its unit
+        index = np.full((int(sizes.max()) if U else 0, U), A + M, dtype=np.int64)
+        index[slot, unit] = t.member_root
+        scale, rules = np.zeros(index.shape + (1,)), np.zeros_like(index)
+        scale[slot, unit, 0], rules[slot, unit] = t.member_weight, t.member_rule
         self._member_index = _long(index)
-        self._member_scale = self._f(scale) if np.any(scale[index != A + M] != 1.0) else None
+        self._member_scale = self._f(scale) if np.any(t.member_weight != 1.0) else None
         # rule weights as one leaf tensor where every member is one rule (merge_rules=False);
         # merged plans keep their weights as constants
         self.rule_weights = None
         if all(o.unit_rules is not None for o in plan.fuzzy_outputs):
             weights = [r.weight for r in plan.rules]
             self.rule_weights = torch.tensor(weights, dtype=self.dtype, requires_grad=requires_grad)
-            self._member_rule, self._member_real = _long(rules), self._f(real)
+            self._member_rule, self._member_real = _long(rules), self._f(index != A + M)[:, :, None]
         self._exact_tables = exact_per_row.tables(plan) if defuzz == "exact" else {}
+        self._units = [slice(int(a), int(b)) for a, b in zip(t.output_units[:-1], t.output_units[1:])]
         self._steps = [self._output(int(o)) for o in t.output_order]
 
     def _f(self, v):
@@ -233,7 +232,7 @@ class TorchKernel:
         """(method, output, what it reads) for output ``o``."""
         t = self.tables
         kind = OUTPUT_KINDS[int(t.output_kind[o])]
-        units = slice(int(t.output_units[o]), int(t.output_units[o + 1]))
+        units = self._units[o]
         if kind != "expression" and units.stop == units.start:
             return self._constant, o, None
         keys = self._unit_keys[units]
@@ -275,11 +274,7 @@ class TorchKernel:
         (ANFIS's least-squares step)."""
         Xp, blank = self._bind(args, signals)
         S = self._strengths(Xp)
-        t = self.tables
-        units = {
-            o.index: slice(int(t.output_units[o.index]), int(t.output_units[o.index + 1]))
-            for o in self.plan.fuzzy_outputs
-        }
+        units = {o.index: self._units[o.index] for o in self.plan.fuzzy_outputs}
         return Xp.T, blank, {j: S[u].T for j, u in units.items() if u.stop > u.start}
 
     def _bind(self, args, signals):
