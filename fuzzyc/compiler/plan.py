@@ -26,13 +26,8 @@ class PlanError(ValueError):
     """The rulebook cannot be compiled (the checker should have said so first)."""
 
 
-@dataclass(frozen=True)
-class InputPlan:
-    index: int
-    name: str
-    signal: str
-    range: tuple[float, float]
-    policy: str
+class _Ranged:
+    """``lo`` and ``hi``: the ends of a variable's ``range``, as floats."""
 
     @property
     def lo(self) -> float:
@@ -41,6 +36,15 @@ class InputPlan:
     @property
     def hi(self) -> float:
         return float(self.range[1])
+
+
+@dataclass(frozen=True)
+class InputPlan(_Ranged):
+    index: int
+    name: str
+    signal: str
+    range: tuple[float, float]
+    policy: str
 
 
 @dataclass(frozen=True)
@@ -84,7 +88,7 @@ class TermPlan:
 
 
 @dataclass(frozen=True)
-class FuzzyOutputPlan:
+class FuzzyOutputPlan(_Ranged):
     index: int
     name: str
     range: tuple[float, float]
@@ -98,14 +102,6 @@ class FuzzyOutputPlan:
     unit_rules: tuple[tuple[int, ...], ...] | None = None
     """Per unit, the rule behind each of its entries; None where rules were merged (then an
     entry may stand for several rules and a rule's weight is not its own)."""
-
-    @property
-    def lo(self) -> float:
-        return float(self.range[0])
-
-    @property
-    def hi(self) -> float:
-        return float(self.range[1])
 
     @property
     def unit_terms(self) -> tuple[int, ...]:
