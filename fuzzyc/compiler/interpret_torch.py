@@ -95,29 +95,12 @@ class TorchRows(TorchOps):
     sqrt = staticmethod(torch.sqrt)
     isfinite = staticmethod(torch.isfinite)
 
-    @staticmethod
-    def rowsum(x):
-        return x.sum(dim=1)
-
-    @staticmethod
-    def rowmax(x):
-        return x.amax(dim=1, keepdim=True)
-
-    @staticmethod
-    def rowmin(x):
-        return x.amin(dim=1, keepdim=True)
-
-    @staticmethod
-    def rowany(x):
-        return x.any(dim=1)
-
-    @staticmethod
-    def cumsum(x):
-        return torch.cumsum(x, dim=1)
-
-    @staticmethod
-    def cat(xs):
-        return torch.cat(xs, dim=1)
+    rowsum = staticmethod(lambda x: x.sum(dim=1))
+    rowmax = staticmethod(lambda x: x.amax(dim=1, keepdim=True))
+    rowmin = staticmethod(lambda x: x.amin(dim=1, keepdim=True))
+    rowany = staticmethod(lambda x: x.any(dim=1))
+    cumsum = staticmethod(lambda x: torch.cumsum(x, dim=1))
+    cat = staticmethod(lambda xs: torch.cat(xs, dim=1))
 
     @staticmethod
     def first(mask):
@@ -132,6 +115,14 @@ class TorchRows(TorchOps):
 
 def _long(v):
     return torch.as_tensor(np.asarray(v, dtype=np.int64))
+
+
+def _centre(moment, area, no_fire, c=None):
+    """``moment / area`` (about ``c``) where the set has area, else the no-fire value; the
+    division never sees a zero area, so its gradient stays finite."""
+    fired = area > 0
+    value = moment / torch.where(fired, area, torch.ones_like(area))
+    return torch.where(fired, value if c is None else c + value, no_fire)
 
 
 def _by_shape(codes, keys):
@@ -391,9 +382,7 @@ class TorchKernel:
         method = DEFUZZIFIERS[self.defuzzifier]
         no_fire = self._no_fire(o, X.shape[1])
         if method == "centroid":
-            den = AGG.sum(dim=1)
-            value = (AGG @ grid) / torch.where(den > 0, den, torch.ones_like(den))
-            return torch.where(den > 0, value, no_fire)
+            return _centre(AGG @ grid, AGG.sum(dim=1), no_fire)
         res = np.empty(AGG.shape[0])  # read off the grid in numpy: no gradient
         MATLAB_DEFUZZIFIERS[method](AGG.detach().numpy().T, grid.numpy(), float(self.tables.no_fire[o]), res)
         return torch.as_tensor(res, dtype=self.dtype)
@@ -499,8 +488,7 @@ class TorchKernel:
             mu = self._aggregate(S, self._unit_mu(groups, Y.reshape(B, K * n))).reshape(B, K, n)
             area = (h * (mu @ weights)).sum(dim=1)
             moment = (h * ((mu * (Y - c)) @ weights)).sum(dim=1)
-            value = c + moment / torch.where(area > 0, area, torch.ones_like(area))
-            return torch.where(area > 0, value, no_fire)
+            return _centre(moment, area, no_fire, c)
         G = torch.cat([a + GL[0] * h, a + GL[1] * h], dim=1)  # [B, 2K]
         mu = self._aggregate(S, self._unit_mu(groups, G))  # [B, 2K]
         K = a.shape[1]
@@ -509,8 +497,7 @@ class TorchKernel:
         if method == "centroid":
             area = (h * (f1 + f2) / 2).sum(dim=1)
             moment = (h * ((G[:, :K] - c) * f1 + (G[:, K:] - c) * f2) / 2).sum(dim=1)
-            value = c + moment / torch.where(area > 0, area, torch.ones_like(area))
-            return torch.where(area > 0, value, no_fire)
+            return _centre(moment, area, no_fire, c)
         # the line through the two Gauss points, at the interval ends (as exact_per_row._pieces)
         d = (f2 - f1) / (GL[1] - GL[0])
         e0, e1 = f1 - GL[0] * d, f1 + (1 - GL[0]) * d
@@ -549,8 +536,7 @@ class TorchKernel:
         if method == "centroid":
             c = (out.lo + out.hi) / 2
             moment = (mu * (boole[:, None] * h[None, :] * (pts - c))).sum(dim=(1, 2))
-            value = c + moment / torch.where(area > 0, area, torch.ones_like(area))
-            return torch.where(area > 0, value, no_fire)
+            return _centre(moment, area, no_fire, c)
         return torch.where(area > 0, torch_exact_per_row.mesh_bisector(mesh, mu, h, pieces, area), no_fire)
 
 
@@ -561,11 +547,7 @@ _EXPRESSION_OPS = {
     "*": lambda a, b, c: a * b,
     "/": lambda a, b, c: a / b,
     "^": lambda a, b, c: a**b,
-    "abs": lambda a, b, c: torch.abs(a),
-    "sqrt": lambda a, b, c: torch.sqrt(a),
-    "exp": lambda a, b, c: torch.exp(a),
-    "log": lambda a, b, c: torch.log(a),
-    "tanh": lambda a, b, c: torch.tanh(a),
+    **{f: (lambda g: lambda a, b, c: g(a))(getattr(torch, f)) for f in ("abs", "sqrt", "exp", "log", "tanh")},
     "min": lambda a, b, c: torch.minimum(a, b),
     "max": lambda a, b, c: torch.maximum(a, b),
     "clip": lambda a, b, c: torch.minimum(torch.maximum(a, b), c),
