@@ -280,7 +280,6 @@ def tables(plan: Plan, defuzz: str) -> Tables:
         params[r, 0], params[r, 2] = a, c
     sugeno = plan.system == "sugeno"
     kinds, units_at, members_at, roots, weights, covers, grids, no_fire = [], [0], [0], [], [], [], [], []
-    level_coef, level_const = [], []
     pairs_at, left, right, bands_at, subset, h0, band_width, coef, center = [0], [], [], [0], [], [], [], [], []
     exprs_at, expr_ops, expr_args, expr_values = [0], [], [], []
     terms_at, term_shapes, member_rule, unit_term = [0], [], [], []
@@ -302,14 +301,6 @@ def tables(plan: Plan, defuzz: str) -> Tables:
                 members_at.append(len(roots))
             n_units = len(out.units)
             shapes = [out.terms[t].shape for t in out.unit_terms]
-            for s in shapes:
-                if sugeno:
-                    lin = s.type == "linear"
-                    level_coef.append([float(c) for c in s.coefficients] if lin else [0.0] * n_in)
-                    level_const.append(float(s.constant) if lin else float(s.value))
-                else:
-                    level_coef.append([0.0] * n_in)
-                    level_const.append(0.0)
             if sugeno:
                 kind = SUGENO if n_units else CONSTANT
             elif defuzz == "matlab":
@@ -359,6 +350,13 @@ def tables(plan: Plan, defuzz: str) -> Tables:
     ]
     nodes = plan.nodes
     term_params, term_n_params = _parameter_rows(term_shapes)
+    # Sugeno levels from the units' terms: linear (coefficients, then the constant) or constant
+    level_coef, level_const = np.zeros((U, n_in)), np.zeros(U)
+    if sugeno and U:
+        P = term_params[unit_term]
+        linear = np.array([term_shapes[r].type == "linear" for r in unit_term])
+        level_coef[linear] = P[linear, :n_in]
+        level_const = np.where(linear, P[:, n_in] if linear.any() else 0.0, P[:, 0])
     return Tables(
         input_lo=_f64([i.lo for i in plan.inputs]),
         input_hi=_f64([i.hi for i in plan.inputs]),
@@ -391,7 +389,7 @@ def tables(plan: Plan, defuzz: str) -> Tables:
         cover_mu=cover_mu,
         grid=_f64(np.array(grids).reshape(n_out, plan.samples)),
         no_fire=_f64(no_fire),
-        unit_level_coef=_f64(level_coef, (U, n_in)),
+        unit_level_coef=_f64(level_coef),
         unit_level_const=_f64(level_const),
         output_pairs=_i64(pairs_at),
         pair_left=_i64(left),
