@@ -1,14 +1,19 @@
-"""The fused loop (numba) against the generated numpy code it stands in for: same numbers on
-generated rulebooks, across block boundaries, with several outputs, and the same errors."""
+"""The compiled loop (numba) against the numpy interpreter it stands in for: same numbers on
+generated rulebooks (matlab mode, and exact mode's closed form), Sugeno systems, across block
+boundaries, with several outputs, and the same errors."""
+
+from pathlib import Path
 
 import numpy as np
 import pytest
-from rulebook_strategies import SAMPLE_SIZE, compiled, sample
+from rulebook_strategies import SAMPLE_SIZE, compiled, sample, with_operators
 from spec_paper import paper_rulebook
 from test_compiler_semantics import _near_tie, _points
 
 import fuzzyc
 from fuzzyc.compiler import InputError, lowered
+
+FOREIGN = Path(__file__).resolve().parent / "fixtures" / "foreign"
 
 pytest.importorskip("numba")
 
@@ -35,6 +40,29 @@ output b [-2, 2] default 0
 if d is near or v is very fast then a is lo, b is neg
 if d is far and v is not slow then a is hi
 if d is somewhat far then b is pos weight 0.5
+"""
+
+
+SUGENO = """
+rulebook sugeno_two
+system sugeno
+and prod
+or probor
+defuzzify {defuzzifier}
+input x [0, 10] out_of_range matlab
+    low: z(0, 10)
+    high: s(0, 10)
+input v [-1, 1]
+    slow: gaussian(0.5, 0)
+    fast: psigmoid(6, 0.2, -6, 0.9)
+output y [0, 20]
+    flat: constant(2)
+    rising: linear(1.5, -2, 3)
+output z [-5, 5] default 0.5
+    down: linear(-0.5, 1, 0)
+if x is low or v is very fast then y is flat
+if x is high and v is not slow then y is rising, z is down weight 0.5
+if x is somewhat high then y is rising
 """
 
 
@@ -109,7 +137,50 @@ def test_fused_nan_names_input_and_row():
 
 
 def test_jit_required_where_not_covered():
+    bisector = with_operators(paper_rulebook(), defuzzifier="bisector")  # exact mode integrates it row by row
     with pytest.raises(ValueError, match="jit=True"):
-        fuzzyc.compile(paper_rulebook(), defuzz="exact", jit=True)
+        fuzzyc.compile(bisector, defuzz="exact", jit=True)
+    assert not fuzzyc.compile(bisector, defuzz="exact").jit
     assert fuzzyc.compile(paper_rulebook(), jit=True).jit
-    assert not fuzzyc.compile(paper_rulebook(), defuzz="exact").jit
+    assert fuzzyc.compile(paper_rulebook(), defuzz="exact", jit=True).jit
+
+
+def test_loop_takes_exact_closed_form_and_equals_interpreter():
+    """Exact mode's closed form (min/max and prod/sum centroid, the ``bands`` tables) in the
+    compiled loop, block and row function, against the interpreter on the generated rulebooks."""
+    taken = 0
+    for i, drawn in enumerate(sample()):
+        operators = ("min", "max") if i % 2 else ("prod", "sum")
+        rb = with_operators(drawn, defuzzifier="centroid", implication=operators[0], aggregation=operators[1])
+        jit, numpy = compiled(rb, defuzz="exact"), compiled(rb, defuzz="exact", jit=False)
+        kinds = {lowered.OUTPUT_KINDS[k] for k in numpy.tables.output_kind}
+        assert jit.jit == (_covered(rb) and kinds <= {"bands", "constant"}), kinds
+        if not jit.jit:
+            continue
+        taken += 1
+        X = _points(rb, 300, i)  # past one block of 128 rows
+        got = jit(X)
+        np.testing.assert_allclose(got, numpy(X), rtol=0, atol=1e-12)
+        rows = np.array([jit.row(*r)[0] for r in X[:60]])
+        np.testing.assert_allclose(rows, got[:60], rtol=0, atol=1e-12)
+    assert taken >= SAMPLE_SIZE // 4, taken  # otherwise the loop's exact mode went untested
+
+
+@pytest.mark.parametrize("defuzzifier", ["wtaver", "wtsum"])
+def test_loop_takes_sugeno_and_equals_interpreter(defuzzifier):
+    rb = fuzzyc.loads(SUGENO.format(defuzzifier=defuzzifier), path="sugeno.fz")
+    jit, numpy = fuzzyc.compile(rb), fuzzyc.compile(rb, jit=False)
+    assert jit.jit and not numpy.jit
+    rng = np.random.default_rng(3)
+    B = 2 * 128 + 7
+    X = np.column_stack([rng.uniform(-2, 12, B), rng.uniform(-1.5, 1.5, B)])
+    X[:3] = [[0.0, 0.0], [15.0, -1.0], [-4.0, 1.0]]  # outside x's range: matlab policy, unclipped
+    got = jit(X)
+    assert got.shape == (B, 2)
+    np.testing.assert_allclose(got, numpy(X), rtol=1e-12, atol=1e-12)
+    rows = np.array([jit.row(*r) for r in X[:40]])
+    np.testing.assert_allclose(rows, got[:40], rtol=1e-12, atol=1e-12)
+    fis = fuzzyc.load(FOREIGN / "sugeno1.fis")
+    x = np.linspace(-6, 6, 41)[:, None]
+    assert fuzzyc.compile(fis).jit
+    np.testing.assert_allclose(fuzzyc.compile(fis)(x), fuzzyc.compile(fis, jit=False)(x), rtol=1e-12, atol=1e-12)

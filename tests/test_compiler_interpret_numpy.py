@@ -46,13 +46,15 @@ def test_tables_name_how_each_output_is_computed():
         update={"operators": paper_rulebook().operators.model_copy(update={"defuzzifier": "bisector"})}
     )
     assert _kinds(bisector, "exact") == ["rows"]
-    # the compiled loop takes Mamdani grids over shapes it has a scalar form of, nothing else
-    assert lowered.loop_covers(lowered.tables(build_plan(paper_rulebook()), "matlab"))
+    # the compiled loop takes grids, exact mode's closed form and Sugeno over shapes it has a
+    # scalar form of; not points, expression outputs or exact mode integrated row by row
     for rulebook, mode in (
-        (rb, "matlab"),
+        (paper_rulebook(), "matlab"),
         (paper_rulebook(), "exact"),
         (fuzzyc.load(FOREIGN / "sugeno1.fis"), "matlab"),
     ):
+        assert lowered.loop_covers(lowered.tables(build_plan(rulebook), mode))
+    for rulebook, mode in ((rb, "matlab"), (bisector, "exact")):
         assert not lowered.loop_covers(lowered.tables(build_plan(rulebook), mode))
 
 
@@ -79,9 +81,9 @@ def test_interpreter_matches_the_conformance_set(mode, column):
     [lambda: fuzzyc.loads(KINDS, path="kinds.fz"), lambda: fuzzyc.load(FOREIGN / "sugeno1.fis")],
     ids=["points-expression-policies", "sugeno"],
 )
-def test_standalone_module_equals_kernel_beyond_the_loop(rulebook):
+def test_standalone_module_equals_the_interpreter(rulebook):
     rb = rulebook()
-    k = fuzzyc.compile(rb)
+    k = fuzzyc.compile(rb, jit=False)  # (the compiled loop takes Sugeno: it sums in another order)
     assert not k.jit and k.source == module_source(rb)
     namespace = {}
     exec(module_source(rb), namespace)

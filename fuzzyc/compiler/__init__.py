@@ -55,7 +55,10 @@ def _loop(tables, jit: bool | None):
         why = (
             "numba is not installed (pip install numba)"
             if covered
-            else "the fused loop covers Mamdani rulebooks in matlab mode with closed-form shapes only"
+            else (
+                "the compiled loop covers rulebooks whose input terms have closed-form shapes, "
+                "without expression outputs, and in exact mode only its closed form (centroid, min/max or prod/sum)"
+            )
         )
         raise ValueError(f"jit=True: {why}")
     return loop

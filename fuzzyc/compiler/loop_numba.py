@@ -14,7 +14,7 @@ import math
 import numba
 import numpy as np
 
-from fuzzyc.compiler.lowered import BLOCK
+from fuzzyc.compiler.lowered import BANDS, BLOCK, CONSTANT, DEFUZZIFIERS, SUGENO
 
 # error_model="numpy": a float division by zero gives inf/NaN as numpy does, never an exception
 # (the shapes branch on their parameters so that none happens in range anyway).
@@ -22,11 +22,13 @@ _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 # The header of ``ints``: sizes first, then where each table starts (in ``ints`` for integer
 # tables, in ``floats`` for float ones). Module constants: numba compiles them in as literals.
-N_IN, N_ROWS, N_ATOMS, N_NODES, N_UNITS, N_MEMBERS, N_SAMPLES, COVER_DEPTH, N_OUT = range(9)
-AT_ROW_INPUT, AT_ROW_SHAPE, AT_ATOM_ROW, AT_ATOM_NEGATED, AT_NODE_OP, AT_NODE_A, AT_NODE_B = range(9, 16)
-AT_CODES, AT_OUTPUT_UNITS, AT_UNIT_MEMBERS, AT_MEMBER_ROOT, AT_COVER_UNIT = range(16, 21)
-AT_ROW_PARAMS, AT_ATOM_POWER, AT_MEMBER_WEIGHT, AT_COVER_MU, AT_GRID, AT_NO_FIRE = range(21, 27)
-HEADER = 27
+N_IN, N_ROWS, N_ATOMS, N_NODES, N_UNITS, N_MEMBERS, N_SAMPLES, COVER_DEPTH, N_OUT, N_PAIRS, N_BANDS = range(11)
+AT_ROW_INPUT, AT_ROW_SHAPE, AT_ATOM_ROW, AT_ATOM_NEGATED, AT_NODE_OP, AT_NODE_A, AT_NODE_B = range(11, 18)
+AT_CODES, AT_OUTPUT_UNITS, AT_UNIT_MEMBERS, AT_MEMBER_ROOT, AT_COVER_UNIT, AT_OUTPUT_KIND = range(18, 24)
+AT_OUTPUT_PAIRS, AT_PAIR_LEFT, AT_PAIR_RIGHT, AT_OUTPUT_BANDS, AT_BAND_SUBSET = range(24, 29)
+AT_ROW_PARAMS, AT_ATOM_POWER, AT_MEMBER_WEIGHT, AT_COVER_MU, AT_GRID, AT_NO_FIRE = range(29, 35)
+AT_LEVEL_COEF, AT_LEVEL_CONST, AT_BAND_H0, AT_BAND_WIDTH, AT_BAND_COEF, AT_BAND_CENTER = range(35, 41)
+HEADER = 41
 INT_AT = (
     (AT_ROW_INPUT, "row_input"),
     (AT_ROW_SHAPE, "row_shape"),
@@ -40,6 +42,12 @@ INT_AT = (
     (AT_UNIT_MEMBERS, "unit_members"),
     (AT_MEMBER_ROOT, "member_root"),
     (AT_COVER_UNIT, "cover_unit"),
+    (AT_OUTPUT_KIND, "output_kind"),
+    (AT_OUTPUT_PAIRS, "output_pairs"),
+    (AT_PAIR_LEFT, "pair_left"),
+    (AT_PAIR_RIGHT, "pair_right"),
+    (AT_OUTPUT_BANDS, "output_bands"),
+    (AT_BAND_SUBSET, "band_subset"),
 )
 FLOAT_AT = (
     (AT_ROW_PARAMS, "row_params"),
@@ -48,9 +56,16 @@ FLOAT_AT = (
     (AT_COVER_MU, "cover_mu"),
     (AT_GRID, "grid"),
     (AT_NO_FIRE, "no_fire"),
+    (AT_LEVEL_COEF, "unit_level_coef"),
+    (AT_LEVEL_CONST, "unit_level_const"),
+    (AT_BAND_H0, "band_h0"),
+    (AT_BAND_WIDTH, "band_width"),
+    (AT_BAND_COEF, "band_coef"),
+    (AT_BAND_CENTER, "band_center"),
 )
 # ``Tables.codes``, in this order (``lowered.tables`` writes them)
 AND_PROD, OR_PROBOR, IMPL_PROD, AGG_KIND, COMBINE_ADD, DEFUZZ = range(6)
+WTSUM = DEFUZZIFIERS.index("wtsum")
 
 
 def pack(t, lo, hi) -> tuple[np.ndarray, np.ndarray]:
@@ -66,6 +81,8 @@ def pack(t, lo, hi) -> tuple[np.ndarray, np.ndarray]:
         t.grid.shape[1],
         t.cover_unit.shape[2],
         len(t.no_fire),
+        len(t.pair_left),
+        len(t.band_subset),
     ]
     header = np.zeros(HEADER, dtype=np.int64)
     header[: len(sizes)] = sizes
@@ -89,14 +106,14 @@ def pack(t, lo, hi) -> tuple[np.ndarray, np.ndarray]:
 
 def scratch_size(t, n_inputs: int) -> int:
     """Doubles of per-thread scratch ``evaluate`` needs."""
-    A, M, U, S = len(t.atom_row), len(t.node_op), len(t.unit_members) - 1, t.grid.shape[1]
-    return (n_inputs + len(t.row_input) + A + M + U + 2 + S + 2) * BLOCK + S
+    A, M, U, S, P = len(t.atom_row), len(t.node_op), len(t.unit_members) - 1, t.grid.shape[1], len(t.pair_left)
+    return (n_inputs + len(t.row_input) + A + M + U + 2 + S + 2 + U + P) * BLOCK + S
 
 
 def row_work_size(t, n_inputs: int) -> int:
     """Doubles of work space ``evaluate_row`` needs."""
-    A, M, U, S = len(t.atom_row), len(t.node_op), len(t.unit_members) - 1, t.grid.shape[1]
-    return n_inputs + len(t.row_input) + A + M + U + 1 + S
+    A, M, U, S, P = len(t.atom_row), len(t.node_op), len(t.unit_members) - 1, t.grid.shape[1], len(t.pair_left)
+    return n_inputs + len(t.row_input) + A + M + U + 1 + S + U + P
 
 
 @_jit
@@ -271,6 +288,65 @@ def _centroid_min_max(strength, cover_unit, cover_mu, grid, o, num, den, n):
 
 
 @_jit
+def _bands_block(
+    strength,
+    u0,
+    n_units,
+    sub,
+    p0,
+    p1,
+    pair_left,
+    pair_right,
+    b0,
+    b1,
+    band_subset,
+    band_h0,
+    band_width,
+    band_coef,
+    num,
+    den,
+    n,
+):
+    """Exact mode's closed form for one output over a block (``lowered``: unit strengths, then
+    the subsets' minimums, then the clipped band polynomials summed): num [moment about the
+    centre], den [area]; the output's pairs are ``p0:p1``, its bands ``b0:b1``."""
+    for k in range(n_units):
+        for r in range(n):
+            sub[k, r] = strength[u0 + k, r]
+    for p in range(p0, p1):
+        dst, a, b = n_units + p - p0, pair_left[p], pair_right[p]
+        for r in range(n):
+            sub[dst, r] = min(sub[a, r], sub[b, r])
+    for r in range(n):
+        num[r] = 0.0
+        den[r] = 0.0
+    for b in range(b0, b1):
+        k, h0, width = band_subset[b], band_h0[b], band_width[b]
+        m0, m1, m2 = band_coef[b, 0, 0], band_coef[b, 0, 1], band_coef[b, 0, 2]
+        a0, a1, a2 = band_coef[b, 1, 0], band_coef[b, 1, 1], band_coef[b, 1, 2]
+        for r in range(n):
+            v = min(max(sub[k, r] - h0, 0.0), width)
+            num[r] += v * (m0 + v * (m1 + v * m2))
+            den[r] += v * (a0 + v * (a1 + v * a2))
+
+
+@_jit
+def _sugeno_block(strength, u0, u1, x, coef, const, num, den, n):
+    """Sugeno over a block: num = sum strength * (coef @ x + const), den = sum strength."""
+    for r in range(n):
+        num[r] = 0.0
+        den[r] = 0.0
+    for u in range(u0, u1):
+        for r in range(n):
+            level = 0.0
+            for k in range(coef.shape[1]):
+                level += coef[u, k] * x[k, r]
+            level += const[u]
+            num[r] += strength[u, r] * level
+            den[r] += strength[u, r]
+
+
+@_jit
 def evaluate(X, OUT, ints, floats, scratch):
     """X [n_inputs, B] raw inputs, clipped here to the bounds at the head of ``floats`` (+-inf
     for none); OUT [n_outputs, B] written; ``ints``/``floats`` are ``pack``'s tables,
@@ -286,9 +362,15 @@ def evaluate(X, OUT, ints, floats, scratch):
     node_a = ints[ints[AT_NODE_A] : ints[AT_NODE_A] + M]
     node_b = ints[ints[AT_NODE_B] : ints[AT_NODE_B] + M]
     codes = ints[ints[AT_CODES] : ints[AT_CODES] + 6]
-    unit_members = ints[
-        ints[AT_UNIT_MEMBERS] : ints[AT_UNIT_MEMBERS] + U + 1
-    ]  # (output_units is unread: the covers name the units)
+    P, NB = ints[N_PAIRS], ints[N_BANDS]
+    unit_members = ints[ints[AT_UNIT_MEMBERS] : ints[AT_UNIT_MEMBERS] + U + 1]
+    output_units = ints[ints[AT_OUTPUT_UNITS] : ints[AT_OUTPUT_UNITS] + n_out + 1]
+    output_kind = ints[ints[AT_OUTPUT_KIND] : ints[AT_OUTPUT_KIND] + n_out]
+    output_pairs = ints[ints[AT_OUTPUT_PAIRS] : ints[AT_OUTPUT_PAIRS] + n_out + 1]
+    pair_left = ints[ints[AT_PAIR_LEFT] : ints[AT_PAIR_LEFT] + P]
+    pair_right = ints[ints[AT_PAIR_RIGHT] : ints[AT_PAIR_RIGHT] + P]
+    output_bands = ints[ints[AT_OUTPUT_BANDS] : ints[AT_OUTPUT_BANDS] + n_out + 1]
+    band_subset = ints[ints[AT_BAND_SUBSET] : ints[AT_BAND_SUBSET] + NB]
     member_root = ints[ints[AT_MEMBER_ROOT] : ints[AT_MEMBER_ROOT] + E]
     cover_unit = ints[ints[AT_COVER_UNIT] : ints[AT_COVER_UNIT] + n_out * S * D].reshape((n_out, S, D))
     lo, hi = floats[0:n_in], floats[n_in : 2 * n_in]
@@ -298,6 +380,12 @@ def evaluate(X, OUT, ints, floats, scratch):
     cover_mu = floats[ints[AT_COVER_MU] : ints[AT_COVER_MU] + n_out * S * D].reshape((n_out, S, D))
     grid = floats[ints[AT_GRID] : ints[AT_GRID] + n_out * S].reshape((n_out, S))
     no_fire = floats[ints[AT_NO_FIRE] : ints[AT_NO_FIRE] + n_out]
+    level_coef = floats[ints[AT_LEVEL_COEF] : ints[AT_LEVEL_COEF] + U * n_in].reshape((U, n_in))
+    level_const = floats[ints[AT_LEVEL_CONST] : ints[AT_LEVEL_CONST] + U]
+    band_h0 = floats[ints[AT_BAND_H0] : ints[AT_BAND_H0] + NB]
+    band_width = floats[ints[AT_BAND_WIDTH] : ints[AT_BAND_WIDTH] + NB]
+    band_coef = floats[ints[AT_BAND_COEF] : ints[AT_BAND_COEF] + NB * 6].reshape((NB, 2, 3))
+    band_center = floats[ints[AT_BAND_CENTER] : ints[AT_BAND_CENTER] + n_out]
     at = 0
     x = scratch[at : at + n_in * BLOCK].reshape((n_in, BLOCK))
     at += n_in * BLOCK
@@ -314,6 +402,8 @@ def evaluate(X, OUT, ints, floats, scratch):
     num = scratch[at : at + BLOCK]
     den = scratch[at + BLOCK : at + 2 * BLOCK]
     one = scratch[at + 2 * BLOCK : at + 2 * BLOCK + S]
+    at += 2 * BLOCK + S
+    sub = scratch[at : at + (U + P) * BLOCK].reshape((U + P, BLOCK))  # exact mode's subset strengths
     B = X.shape[1]
     and_prod, or_probor, impl_prod = codes[AND_PROD], codes[OR_PROBOR], codes[IMPL_PROD]
     agg_kind, combine_add, defuzz = codes[AGG_KIND], codes[COMBINE_ADD], codes[DEFUZZ]
@@ -372,6 +462,29 @@ def evaluate(X, OUT, ints, floats, scratch):
                     for r in range(n):
                         strength[dst, r] = max(strength[prev, r], wt * W[src, r])
         for o in range(n_out):
+            kind, u0 = output_kind[o], output_units[o]
+            if kind == CONSTANT:
+                for r in range(n):
+                    OUT[o, start + r] = no_fire[o]
+                continue
+            if kind == BANDS or kind == SUGENO:
+                if kind == BANDS:
+                    _bands_block(
+                        strength, u0, output_units[o + 1] - u0, sub, output_pairs[o], output_pairs[o + 1], pair_left,
+                        pair_right, output_bands[o], output_bands[o + 1], band_subset, band_h0, band_width, band_coef,
+                        num, den, n,
+                    )  # fmt: skip
+                else:
+                    _sugeno_block(strength, u0, output_units[o + 1], x, level_coef, level_const, num, den, n)
+                for r in range(n):
+                    if kind == SUGENO:
+                        fired = den[r] != 0.0
+                        value = num[r] if defuzz == WTSUM else num[r] / den[r]
+                    else:
+                        fired = den[r] > 0.0
+                        value = num[r] / den[r] + band_center[o]
+                    OUT[o, start + r] = value if fired else no_fire[o]
+                continue
             centroid = defuzz == 0
             if centroid:
                 for r in range(n):
@@ -447,11 +560,27 @@ def evaluate_row(values, ints, floats, work, out):
     i_members, i_root, i_cover = ints[AT_UNIT_MEMBERS], ints[AT_MEMBER_ROOT], ints[AT_COVER_UNIT]
     f_params, f_power, f_weight = ints[AT_ROW_PARAMS], ints[AT_ATOM_POWER], ints[AT_MEMBER_WEIGHT]
     f_cover, f_grid, f_no_fire = ints[AT_COVER_MU], ints[AT_GRID], ints[AT_NO_FIRE]
+    i_units, i_kind, i_out_pairs, i_left, i_right = (
+        ints[AT_OUTPUT_UNITS],
+        ints[AT_OUTPUT_KIND],
+        ints[AT_OUTPUT_PAIRS],
+        ints[AT_PAIR_LEFT],
+        ints[AT_PAIR_RIGHT],
+    )
+    i_out_bands, i_band_subset = ints[AT_OUTPUT_BANDS], ints[AT_BAND_SUBSET]
+    f_level_coef, f_level_const, f_h0, f_width = (
+        ints[AT_LEVEL_COEF],
+        ints[AT_LEVEL_CONST],
+        ints[AT_BAND_H0],
+        ints[AT_BAND_WIDTH],
+    )
+    f_band_coef, f_center = ints[AT_BAND_COEF], ints[AT_BAND_CENTER]
     and_prod, or_probor, impl_prod = ints[i_codes + AND_PROD], ints[i_codes + OR_PROBOR], ints[i_codes + IMPL_PROD]
     agg_kind, combine_add, defuzz = ints[i_codes + AGG_KIND], ints[i_codes + COMBINE_ADD], ints[i_codes + DEFUZZ]
     xs, mu = 0, n_in  # offsets into work
     W, strength = mu + R, mu + R + A + M
     agg = strength + U + 1
+    sub = agg + S
     for k in range(n_in):
         v = values[k]
         if v != v:
@@ -490,8 +619,39 @@ def evaluate_row(values, ints, floats, work, out):
         work[strength + u] = s
     work[strength + U] = 0.0
     for o in range(n_out):
+        kind, u0, u1 = ints[i_kind + o], ints[i_units + o], ints[i_units + o + 1]
+        no_fire = floats[f_no_fire + o]
         num = 0.0
         den = 0.0
+        if kind == CONSTANT:
+            out[o] = no_fire
+            continue
+        if kind == SUGENO:
+            for u in range(u0, u1):
+                level = 0.0
+                for k in range(n_in):
+                    level += floats[f_level_coef + u * n_in + k] * work[xs + k]
+                level += floats[f_level_const + u]
+                s = work[strength + u]
+                num += s * level
+                den += s
+            out[o] = (num if defuzz == WTSUM else num / den) if den != 0.0 else no_fire
+            continue
+        if kind == BANDS:
+            n_units, p0 = u1 - u0, ints[i_out_pairs + o]
+            for k in range(n_units):
+                work[sub + k] = work[strength + u0 + k]
+            for p in range(p0, ints[i_out_pairs + o + 1]):
+                work[sub + n_units + p - p0] = min(work[sub + ints[i_left + p]], work[sub + ints[i_right + p]])
+            for b in range(ints[i_out_bands + o], ints[i_out_bands + o + 1]):
+                v = work[sub + ints[i_band_subset + b]] - floats[f_h0 + b]
+                if v > 0.0:  # a band below its subset's strength adds nothing
+                    v = min(v, floats[f_width + b])
+                    c = f_band_coef + 6 * b
+                    num += v * (floats[c] + v * (floats[c + 1] + v * floats[c + 2]))
+                    den += v * (floats[c + 3] + v * (floats[c + 4] + v * floats[c + 5]))
+            out[o] = num / den + floats[f_center + o] if den > 0.0 else no_fire
+            continue
         for i in range(S):
             at = (o * S + i) * D
             t = 0.0
@@ -512,7 +672,6 @@ def evaluate_row(values, ints, floats, work, out):
                 den += t
             else:
                 work[agg + i] = t
-        no_fire = floats[f_no_fire + o]
         if defuzz == 0:
             out[o] = num / den if den > 0.0 else no_fire
         else:

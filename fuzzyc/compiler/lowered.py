@@ -376,15 +376,22 @@ def tables(plan: Plan, defuzz: str) -> Tables:
     )
 
 
+LOOP_KINDS = frozenset((CONSTANT, GRID, SUGENO, BANDS))
+"""The output kinds the compiled loop computes: all but expression outputs and exact mode's
+integration row by row (``rows``)."""
+
+
 def loop_covers(t: Tables) -> bool:
-    """Whether the compiled loop takes these tables: Mamdani outputs on the sampled grid only
-    (matlab mode, no Sugeno, no expression output), every row a shape with a scalar form in
-    the loop, and a Mamdani defuzzifier."""
+    """Whether the compiled loop takes these tables: every output on the sampled grid (matlab
+    mode, with a Mamdani defuzzifier), in exact mode's closed form, Sugeno or constant (no
+    expression output, no exact mode integrated row by row), and every row a shape with a
+    scalar form in the loop."""
+    kinds = {int(k) for k in t.output_kind}
     return (
-        len(t.output_kind) > 0
-        and bool(np.all(t.output_kind == GRID))
+        bool(kinds)
+        and kinds <= LOOP_KINDS
         and all(int(s) in LOOP_SHAPES for s in t.row_shape)
-        and int(t.codes[5]) < DEFUZZIFIERS.index("wtaver")
+        and (GRID not in kinds or int(t.codes[5]) < DEFUZZIFIERS.index("wtaver"))
     )
 
 
