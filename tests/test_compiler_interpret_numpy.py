@@ -114,3 +114,38 @@ def test_exact_mode_without_a_closed_form_is_refused_by_the_standalone_module():
     with pytest.raises(ValueError, match="no per-row integration for exact mode"):
         namespace["evaluate"](np.array([[0.1, 0.0, 3.0]]))
     assert np.isfinite(k(np.array([[0.1, 0.0, 3.0]]))).all()
+
+
+@pytest.mark.parametrize(
+    "rulebook",
+    [paper_rulebook, lambda: fuzzyc.loads(KINDS, path="kinds.fz"), lambda: fuzzyc.load(FOREIGN / "sugeno1.fis")],
+    ids=["paper", "points-expression-policies", "sugeno"],
+)
+def test_one_row_path_equals_the_batch(rulebook):
+    """A single row without the compiled loop takes the interpreter's one-row path (policies on
+    floats, buffers kept per width, the centroid's division on floats): the batch's numbers."""
+    rb = rulebook()
+    k = fuzzyc.compile(rb, jit=False)
+    lo = np.array([v.range[0] for v in rb.inputs])
+    hi = np.array([v.range[1] for v in rb.inputs])
+    X = np.random.default_rng(5).uniform(lo, hi, (50, len(lo)))
+    X[0] = lo
+    X[1] = hi
+    batch = k(X)
+    ones = np.array([k(x[None, :])[0] for x in X])
+    np.testing.assert_allclose(ones, batch, rtol=0, atol=1e-12)
+    rows = np.array([k.row(*x) for x in X]).reshape(batch.shape)
+    np.testing.assert_array_equal(rows, ones)  # the same path
+    named = np.array([k(**dict(zip(k._names, x))) for x in X]).reshape(batch.shape)
+    np.testing.assert_array_equal(named, ones)
+
+
+def test_one_row_path_keeps_policies_and_errors():
+    k = fuzzyc.compile(fuzzyc.loads(KINDS, path="kinds.fz"), jit=False)
+    assert np.isnan(k.row(5.0, 3.0)).all()  # v out of range: the nan policy blanks the row
+    assert np.isnan(k(np.array([[5.0, 3.0]]))).all()
+    with pytest.raises(InputError, match=r"input 'd' = 11.0 at row 0 is outside its range"):
+        k.row(11.0, 0.0)
+    with pytest.raises(InputError, match=r"input 'd' is NaN at row 0"):
+        k(np.array([[np.nan, 0.0]]))
+    assert k.row(5, 0) == k.row(5.0, 0.0)

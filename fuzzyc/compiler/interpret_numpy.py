@@ -197,7 +197,7 @@ class Interpreter:
                 mus = [t.cover_mu[o, k:j, d].reshape(-1, 1).copy() for d in range(len(units))]
                 runs.append((k, j, units, mus))
                 k = j
-            return kind, (cover, mu, grid, np.ones_like(grid), runs)
+            return kind, (cover, mu, grid, np.stack([grid, np.ones_like(grid)]), runs)
         if kind == "sugeno":
             return kind, (units, t.unit_level_coef[units], t.unit_level_const[units].reshape(-1, 1))
         if kind == "bands":
@@ -232,20 +232,55 @@ class Interpreter:
             return kind, (first, program)
         return kind, units
 
-    def __call__(self, X, OUT, ws):
-        B = X.shape[1]
+    def _kit(self, B):
+        """The buffers a call of B rows uses on every path but the DAG's and the closed forms',
+        with their constant rows written: made once per workspace and width, since one
+        ``ws(name, ...)`` lookup costs as much as a small numpy call."""
         flat = self.flat if B <= SMALL else None
         if flat is None:
-            W = ws("W", self.n_work + 1, B)  # atoms, antecedent nodes, then a zero row
+            W = np.empty((self.n_work + 1, B))  # atoms, antecedent nodes, then a zero row
             W[self.n_work] = 0.0
         else:
-            W = ws("WF", self.A + 2, B)  # atoms, then a row of zeros and a row of ones
+            W = np.empty((self.A + 2, B))  # atoms, then a row of zeros and a row of ones
             W[self.A] = 0.0
             W[self.A + 1] = 1.0
-        MU = W if self.plain else ws("MU", self.n_rows, B)
+        strength = np.empty((self.n_units + 1, B))  # unit strengths, then a zero row (the covers' padding)
+        strength[self.n_units] = 0.0
+        kit = {
+            "flat": flat,
+            "W": W,
+            "MU": W if self.plain else np.empty((self.n_rows, B)),
+            "LR": None if self.triangles is None else np.empty((len(self.triangles[1]), B)),
+            "S": strength,
+            "X": np.empty((len(self.t.input_lo), B)),  # for ``row``
+            "OUT": np.empty((len(self.t.output_kind), B)),
+        }
+        if flat is not None:
+            kit["FA"] = np.empty(flat[0].shape + (B,))  # [atom, chain, unit, B]
+            kit["FF"] = np.empty(flat[0].shape[1:] + (B,))
+        for _, o, data in self.steps:
+            if OUTPUT_KINDS[int(self.t.output_kind[o])] == "grid":
+                cover, grid = data[0], data[2]
+                # the aggregated set [S, B], the covering units' terms [D, S, B], [moment, area] [2, B]
+                kit[o] = (np.empty((len(grid), B)), np.empty(cover.shape + (B,)), np.empty((2, B)))
+        return kit
+
+    def row(self, xs, ws):
+        """One row of floats (after the input policies) -> a list of floats, one per output:
+        ``self(X, OUT, ws)`` on a one-row X held in the workspace."""
+        kit = ws.kit(self, 1, self._kit)
+        X, OUT = kit["X"], kit["OUT"]
+        X[:, 0] = xs
+        self(X, OUT, ws)
+        return OUT.ravel().tolist()
+
+    def __call__(self, X, OUT, ws):
+        B = X.shape[1]
+        kit = ws.kit(self, B, self._kit)
+        flat, W, MU, strength = kit["flat"], kit["W"], kit["MU"], kit["S"]
         if self.triangles is not None:
             rows, inputs, shift, slope = self.triangles
-            x2 = X.take(inputs, axis=0, out=ws("LR", len(inputs), B), mode="clip")
+            x2 = X.take(inputs, axis=0, out=kit["LR"], mode="clip")
             if isinstance(rows, slice):
                 triangles_strict(x2, shift, slope, MU[rows])
             else:
@@ -261,13 +296,10 @@ class Interpreter:
             if len(self.negated):
                 V[self.negated] = 1.0 - V[self.negated]
             W[: self.A] = V
-        strength = ws("S", self.n_units + 1, B)  # unit strengths, then a zero row (the covers' padding)
-        strength[self.n_units] = 0.0
         if flat is not None:
             index, scale = flat
-            FA = ws("FA", *index.shape, B)  # [atom, chain, unit, B]
+            FA, F = kit["FA"], kit["FF"]
             W.take(index, axis=0, out=FA, mode="clip")
-            F = ws("FF", *index.shape[1:], B)
             np.minimum.reduce(FA, axis=0, out=F)
             if scale is not None:
                 np.multiply(F, scale, out=F)
@@ -275,7 +307,7 @@ class Interpreter:
         else:
             self._dag(W, strength, B, ws)
         for step, o, data in self.steps:
-            step(o, data, X, OUT, strength, ws)
+            step(o, data, X, OUT, strength, ws, kit)
         return OUT
 
     def _dag(self, W, strength, B, ws):
@@ -306,25 +338,29 @@ class Interpreter:
                 np.multiply(F, self.member_scale, out=F)
             (np.add if self.add else np.maximum).reduce(F, axis=0, out=strength[: self.n_units])
 
-    def _constant(self, o, units, X, OUT, strength, ws):
+    def _constant(self, o, units, X, OUT, strength, ws, kit):
         OUT[o] = self.t.no_fire[o]
 
-    def _grid(self, o, data, X, OUT, strength, ws):
-        cover, mu, grid, ones, runs = data
+    def _grid(self, o, data, X, OUT, strength, ws, kit):
+        cover, mu, grid, grid_ones, runs = data
         B = X.shape[1]
-        AGG = ws("AGG", len(grid), B)  # the aggregated output set on the grid
+        AGG, H, ND = kit[o]  # the aggregated output set on the grid, ...
         implication = np.multiply if self.impl_prod else np.minimum
         if B > SMALL:
             self._grid_runs(runs, strength, AGG, implication, ws)
         else:
-            self._grid_cover(cover, mu, strength, AGG, implication, ws)
+            self._grid_cover(cover, mu, strength, H, AGG, implication)
         name = DEFUZZIFIERS[self.defuzzifier]
         if name != "centroid":
             MATLAB_DEFUZZIFIERS[name](AGG, grid, self.t.no_fire[o], OUT[o])
             return
-        ND = ws("ND", 2, B)  # two matrix-vector products beat one [2, S] @ [S, B] and a column sum
+        if B == 1:  # one product, and the division on floats
+            num, den = np.matmul(grid_ones, AGG, out=ND).ravel().tolist()
+            OUT[o, 0] = num / den if den > 0.0 else self.t.no_fire[o]
+            return
+        # two matrix-vector products beat one [2, S] @ [S, B] and a column sum
         np.matmul(grid, AGG, out=ND[0])
-        np.matmul(ones, AGG, out=ND[1])
+        np.matmul(grid_ones[1], AGG, out=ND[1])
         OUT[o] = self.t.no_fire[o]
         np.divide(ND[0], ND[1], out=OUT[o], where=ND[1] > 0.0)
 
@@ -345,9 +381,9 @@ class Interpreter:
                 else:
                     (np.add if self.aggregation == 1 else np.maximum)(AGG[start:stop], other, out=AGG[start:stop])
 
-    def _grid_cover(self, cover, mu, strength, AGG, implication, ws):
-        """The output set at every sample at once: the covering units' strengths gathered."""
-        H = ws("H", *cover.shape, AGG.shape[1])  # [covering unit, sample, B]
+    def _grid_cover(self, cover, mu, strength, H, AGG, implication):
+        """The output set at every sample at once: the covering units' strengths gathered into
+        H [covering unit, sample, B]."""
         strength.take(cover, axis=0, out=H, mode="clip")
         implication(H, mu, out=H)
         if len(H) == 1:
@@ -356,10 +392,12 @@ class Interpreter:
             AGG[...] = H[0]
             for d in range(1, len(H)):
                 _probor_into(AGG, H[d])
+        elif len(H) == 2:  # one binary call costs half a reduce's
+            (np.add if self.aggregation == 1 else np.maximum)(H[0], H[1], out=AGG)
         else:
             (np.add if self.aggregation == 1 else np.maximum).reduce(H, axis=0, out=AGG)
 
-    def _sugeno(self, o, data, X, OUT, strength, ws):
+    def _sugeno(self, o, data, X, OUT, strength, ws, kit):
         units, coef, const = data
         S = strength[units]
         Z = coef @ X
@@ -372,7 +410,7 @@ class Interpreter:
         else:
             np.divide(num, den, out=OUT[o], where=den != 0.0)
 
-    def _bands(self, o, data, X, OUT, strength, ws):
+    def _bands(self, o, data, X, OUT, strength, ws, kit):
         units, n_sub, pairs, (subset, h0, width), coef, degree, center = data
         n, B = units.stop - units.start, X.shape[1]
         SUB = ws("SUB", n_sub, B)  # unit strengths, then min over overlapping subsets
@@ -404,12 +442,12 @@ class Interpreter:
         np.divide(ND[0], ND[1], out=OUT[o], where=fired)
         np.add(OUT[o], center, out=OUT[o], where=fired)
 
-    def _rows(self, o, units, X, OUT, strength, ws):
+    def _rows(self, o, units, X, OUT, strength, ws, kit):
         if self.integrate is None:
             raise ValueError("this module has no per-row integration for exact mode; use defuzz='matlab'")
         self.integrate(o, strength[units], OUT[o])
 
-    def _expression(self, o, data, X, OUT, strength, ws):
+    def _expression(self, o, data, X, OUT, strength, ws, kit):
         first, program = data
         values = []
         for op, a, b, c, number in program:

@@ -188,6 +188,13 @@ class Kernel:
             self._run_fused(np.ascontiguousarray(X), OUT)
             result = OUT.T.copy() if self._n_out > 1 else OUT[0]
             return result[0] if shape == () else result
+        if B == 1:
+            one = self._row_interpreted(X[:, 0].tolist())
+            if one is not None:
+                out = np.array(one)
+                if shape == ():
+                    return out[0] if self._n_out == 1 else out
+                return out if self._n_out == 1 else out.reshape(1, -1)
         result = np.empty((B, self._n_out)) if self._n_out > 1 else np.empty(B)
         OUT = result.T if self._n_out > 1 else result.reshape(1, B)
         Xc, blank = self._prepare(X)
@@ -245,8 +252,28 @@ class Kernel:
             out = self._row_fused(values)
             if out is not None:
                 return out
+        if self._fused is None:
+            try:
+                floats = [float(v) for v in values]
+            except (TypeError, ValueError):
+                floats = None
+            out = None if floats is None else self._row_interpreted(floats)
+            if out is not None:
+                return tuple(out)
         y = self(np.array([values], dtype=float))
         return tuple(float(v) for v in np.reshape(y, -1))
+
+    def _row_interpreted(self, values):
+        """One row through the interpreter, the policies applied on floats (``InputPolicies.row``)
+        rather than as array calls; None to take the array path (NaN, a value a strict policy
+        refuses, an infinite one unclipped)."""
+        xs = self.policies.row(values)
+        if xs is None:
+            return None
+        if self._errstate:
+            with np.errstate(all="ignore"):
+                return self._interpret.row(xs, self._workspace())
+        return self._interpret.row(xs, self._workspace())
 
     def _row_fused(self, values):
         """One row through the fused loop's one-row function; None to take the array path

@@ -57,7 +57,14 @@ def evaluate(X):
 
 def evaluate_one(*values):
     """One row of numbers in INPUTS order -> a tuple of floats, one per output."""
-    return tuple(float(v) for v in np.reshape(evaluate(np.array([values], dtype=float)), -1))
+    try:
+        xs = _POLICIES.row([float(v) for v in values]) if len(values) == len(INPUTS) else None
+    except (TypeError, ValueError):
+        xs = None
+    if xs is None:  # NaN, a value its policy refuses, or not a row: the array path says what
+        return tuple(float(v) for v in np.reshape(evaluate(np.array([values], dtype=float)), -1))
+    with np.errstate(all="ignore"):
+        return tuple(_INTERPRETER.row(xs, _WORKSPACE))
 
 
 def evaluate_named(**inputs):

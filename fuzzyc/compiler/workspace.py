@@ -18,6 +18,17 @@ class Workspace:
 
     def __init__(self):
         self.buffers = {}
+        self.kits = {}
+
+    def kit(self, owner, width, make):
+        """``make(width)``, made once per owner and width: buffers a caller takes together, for
+        one lookup per call instead of one per buffer."""
+        kit = self.kits.get((id(owner), width))
+        if kit is None:
+            if len(self.kits) >= self.MAX_BUFFERS:
+                self.kits.clear()
+            kit = self.kits[(id(owner), width)] = make(width)
+        return kit
 
     def __call__(self, name, *shape):
         key = (name, shape)
