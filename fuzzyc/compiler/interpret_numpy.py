@@ -246,10 +246,13 @@ class Interpreter:
             W[self.A + 1] = 1.0
         strength = np.empty((self.n_units + 1, B))  # unit strengths, then a zero row (the covers' padding)
         strength[self.n_units] = 0.0
+        MU = W if self.plain else np.empty((self.n_rows, B))
         kit = {
             "flat": flat,
             "W": W,
-            "MU": W if self.plain else np.empty((self.n_rows, B)),
+            "MU": MU,
+            "S:U": strength[: self.n_units],
+            "MU:triangles": MU[self.triangles[0]] if self.triangles and isinstance(self.triangles[0], slice) else None,
             "LR": None if self.triangles is None else np.empty((len(self.triangles[1]), B)),
             "S": strength,
             "X": np.empty((len(self.t.input_lo), B)),  # for ``row``
@@ -261,8 +264,10 @@ class Interpreter:
         for _, o, data in self.steps:
             if OUTPUT_KINDS[int(self.t.output_kind[o])] == "grid":
                 cover, grid = data[0], data[2]
-                # the aggregated set [S, B], the covering units' terms [D, S, B], [moment, area] [2, B]
-                kit[o] = (np.empty((len(grid), B)), np.empty(cover.shape + (B,)), np.empty((2, B)))
+                # the aggregated set [S, B], the covering units' terms [D, S, B] (small batches
+                # only), [moment, area] [2, B]
+                H = np.empty(cover.shape + (B,)) if B <= SMALL else None
+                kit[o] = (np.empty((len(grid), B)), H, np.empty((2, B)))
         return kit
 
     def row(self, xs, ws):
@@ -282,7 +287,7 @@ class Interpreter:
             rows, inputs, shift, slope = self.triangles
             x2 = X.take(inputs, axis=0, out=kit["LR"], mode="clip")
             if isinstance(rows, slice):
-                triangles_strict(x2, shift, slope, MU[rows])
+                triangles_strict(x2, shift, slope, kit["MU:triangles"])
             else:
                 MU[rows] = triangles_strict(x2, shift, slope, x2[: len(inputs) // 2])
         for rows, inputs, shape, params in self.kinds:
@@ -303,7 +308,7 @@ class Interpreter:
             np.minimum.reduce(FA, axis=0, out=F)
             if scale is not None:
                 np.multiply(F, scale, out=F)
-            np.maximum.reduce(F, axis=0, out=strength[: self.n_units])
+            np.maximum.reduce(F, axis=0, out=kit["S:U"])
         else:
             self._dag(W, strength, B, ws)
         for step, o, data in self.steps:
