@@ -117,15 +117,20 @@ def test_exact_mode_without_a_closed_form_is_refused_by_the_standalone_module():
 
 
 @pytest.mark.parametrize(
-    "rulebook",
-    [paper_rulebook, lambda: fuzzyc.loads(KINDS, path="kinds.fz"), lambda: fuzzyc.load(FOREIGN / "sugeno1.fis")],
-    ids=["paper", "points-expression-policies", "sugeno"],
+    "rulebook,defuzz",
+    [
+        (paper_rulebook, "matlab"),
+        (paper_rulebook, "exact"),
+        (lambda: fuzzyc.loads(KINDS, path="kinds.fz"), "matlab"),
+        (lambda: fuzzyc.load(FOREIGN / "sugeno1.fis"), "matlab"),
+    ],
+    ids=["paper", "paper-exact", "points-expression-policies", "sugeno"],
 )
-def test_one_row_path_equals_the_batch(rulebook):
+def test_one_row_path_equals_the_batch(rulebook, defuzz):
     """A single row without the compiled loop takes the interpreter's one-row path (policies on
     floats, buffers kept per width, the centroid's division on floats): the batch's numbers."""
     rb = rulebook()
-    k = fuzzyc.compile(rb, jit=False)
+    k = fuzzyc.compile(rb, defuzz=defuzz, jit=False)
     lo = np.array([v.range[0] for v in rb.inputs])
     hi = np.array([v.range[1] for v in rb.inputs])
     X = np.random.default_rng(5).uniform(lo, hi, (50, len(lo)))

@@ -276,12 +276,14 @@ class Interpreter:
         kit = ws.kit(self, 1, self._kit)
         X, OUT = kit["X"], kit["OUT"]
         X[:, 0] = xs
-        self(X, OUT, ws)
+        self._evaluate(X, OUT, ws, kit)
         return OUT.ravel().tolist()
 
     def __call__(self, X, OUT, ws):
+        return self._evaluate(X, OUT, ws, ws.kit(self, X.shape[1], self._kit))
+
+    def _evaluate(self, X, OUT, ws, kit):
         B = X.shape[1]
-        kit = ws.kit(self, B, self._kit)
         flat, W, MU, strength = kit["flat"], kit["W"], kit["MU"], kit["S"]
         if self.triangles is not None:
             rows, inputs, shift, slope = self.triangles
@@ -442,6 +444,10 @@ class Interpreter:
         if degree >= 3:
             np.multiply(P[nb : 2 * nb], v, out=P[2 * nb :])
         ND = np.matmul(coef, P, out=ws("ND", 2, B))  # [moment about the centre, area]
+        if B == 1:  # the division on floats
+            num, den = ND.ravel().tolist()
+            OUT[o, 0] = num / den + center if den > 0.0 else self.t.no_fire[o]
+            return
         OUT[o] = self.t.no_fire[o]
         fired = ND[1] > 0.0
         np.divide(ND[0], ND[1], out=OUT[o], where=fired)

@@ -171,6 +171,12 @@ class Kernel:
     # --- calling ---
 
     def __call__(self, *args, **signals):
+        if self._fused is None and len(args) == 1 and not signals:
+            X = args[0]  # one float row without the loop: straight to the interpreter's one-row path
+            if type(X) is np.ndarray and X.shape == (1, self._n) and X.dtype == np.float64:
+                one = self._row_interpreted(X[0].tolist())
+                if one is not None:
+                    return np.array(one) if self._n_out == 1 else np.array([one])
         if self._has_row and not args and len(signals) == self._n:
             fast = self._call_one(signals)
             if fast is not None:
