@@ -12,7 +12,9 @@ or per rule.
 Up to ``SMALL`` rows numpy's per-call overhead (about 1.5 us) outweighs the arithmetic, so fewer,
 larger calls win: the rules as AND chains of atoms (where min-AND and max aggregation make
 that the same numbers) in one gather and two reductions instead of the DAG, and the output set
-by one gather of the covering units instead of the runs.
+by one gather of the covering units instead of the runs. For the same reason the buffers of one
+batch width come in one kit (one workspace lookup per call), and one row (``row``) ends on
+floats: the centroid's one product, then a float division.
 
 Everything below the marker line uses only numpy and the names the standalone module defines
 before it (the shapes, ``NUMPY``, ``MATLAB_DEFUZZIFIERS``, the vocabularies of ``lowered``): the

@@ -1,5 +1,8 @@
 """The compiled loop (numba) over the lowered tables (``lowered.Tables``): ``evaluate`` for a
-batch, ``evaluate_row`` for one row. Importing this module imports numba.
+batch, ``evaluate_row`` for one row. Importing this module imports numba. It computes the output
+kinds ``lowered.loop_covers`` names: the sampled grid (matlab mode), exact mode's closed form
+(unit strengths -> subset strengths -> clipped band polynomials -> moment / area), Sugeno and
+constant outputs.
 
 The loop takes the tables as one int64 and one float64 array (``pack``): one argument costs
 about 0.15 us in numba's dispatcher, and the simulator calls the one-row function every step.
