@@ -58,7 +58,7 @@ def test_tables_name_how_each_output_is_computed():
         assert not lowered.loop_covers(lowered.tables(build_plan(rulebook), mode))
 
 
-@pytest.mark.parametrize("size", [(2, 3), (3, 5), (2, 7)])
+@pytest.mark.parametrize("size", [(2, 3), (3, 5), (2, 7), (5, 2)])
 def test_interpreter_equals_loop_on_grid_rulebooks(size):
     pytest.importorskip("numba")
     rb = fuzzyc.loads(grid_rulebook(*size), path="grid.fz")
@@ -66,6 +66,10 @@ def test_interpreter_equals_loop_on_grid_rulebooks(size):
     loop, numpy = fuzzyc.compile(rb), fuzzyc.compile(rb, jit=False)
     assert loop.jit and not numpy.jit
     np.testing.assert_allclose(numpy(X), loop(X), rtol=0, atol=1e-12)
+    # a small batch and one row take the AND chains (binary minimums up to 4 atoms, else a reduce)
+    assert numpy._interpret.flat is not None
+    np.testing.assert_allclose(numpy(X[:50]), loop(X[:50]), rtol=0, atol=1e-12)
+    np.testing.assert_allclose([numpy.row(*x)[0] for x in X[:10]], loop(X[:10]), rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("mode,column", [("matlab", 1), ("exact", 2)])

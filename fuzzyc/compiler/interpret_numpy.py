@@ -43,6 +43,7 @@ def _rows(index):
 SMALL = 384
 MAX_CHAINS = 256  # AND chains per antecedent in the small-batch form
 MAX_CHAIN_CELLS = 1 << 14  # [atom, chain, unit] cells of that form, past which the DAG runs
+SHORT_CHAIN = 4  # AND chains up to this long take their minimum as binary calls, not a reduce
 
 
 def _chains(t, A, or_max):
@@ -263,13 +264,15 @@ class Interpreter:
         if flat is not None:
             kit["FA"] = np.empty(flat[0].shape + (B,))  # [atom, chain, unit, B]
             kit["FF"] = np.empty(flat[0].shape[1:] + (B,))
+            # short chains: the minimum as binary calls over these views (a reduce costs 3 of them)
+            kit["FA:atoms"] = tuple(kit["FA"]) if len(kit["FA"]) <= SHORT_CHAIN else None
         for _, o, data in self.steps:
             if OUTPUT_KINDS[int(self.t.output_kind[o])] == "grid":
                 cover, grid = data[0], data[2]
                 # the aggregated set [S, B], the covering units' terms [D, S, B] (small batches
                 # only), [moment, area] [2, B]
                 H = np.empty(cover.shape + (B,)) if B <= SMALL else None
-                kit[o] = (np.empty((len(grid), B)), H, np.empty((2, B)))
+                kit[o] = (np.empty((len(grid), B)), H, np.empty((2, B)), None if H is None else tuple(H))
         return kit
 
     def row(self, xs, ws):
@@ -307,9 +310,16 @@ class Interpreter:
             W[: self.A] = V
         if flat is not None:
             index, scale = flat
-            FA, F = kit["FA"], kit["FF"]
+            FA, F, atoms = kit["FA"], kit["FF"], kit["FA:atoms"]
             W.take(index, axis=0, out=FA, mode="clip")
-            np.minimum.reduce(FA, axis=0, out=F)
+            if atoms is None:
+                np.minimum.reduce(FA, axis=0, out=F)
+            elif len(atoms) == 1:
+                F[...] = atoms[0]
+            else:
+                np.minimum(atoms[0], atoms[1], out=F)
+                for more in atoms[2:]:
+                    np.minimum(F, more, out=F)
             if scale is not None:
                 np.multiply(F, scale, out=F)
             np.maximum.reduce(F, axis=0, out=kit["S:U"])
@@ -353,12 +363,12 @@ class Interpreter:
     def _grid(self, o, data, X, OUT, strength, ws, kit):
         cover, mu, grid, grid_ones, runs = data
         B = X.shape[1]
-        AGG, H, ND = kit[o]  # the aggregated output set on the grid, ...
+        AGG, H, ND, H_units = kit[o]  # the aggregated output set on the grid, ...
         implication = np.multiply if self.impl_prod else np.minimum
         if B > SMALL:
             self._grid_runs(runs, strength, AGG, implication, ws)
         else:
-            self._grid_cover(cover, mu, strength, H, AGG, implication)
+            self._grid_cover(cover, mu, strength, H, H_units, AGG, implication)
         name = DEFUZZIFIERS[self.defuzzifier]
         if name != "centroid":
             MATLAB_DEFUZZIFIERS[name](AGG, grid, self.t.no_fire[o], OUT[o])
@@ -390,9 +400,9 @@ class Interpreter:
                 else:
                     (np.add if self.aggregation == 1 else np.maximum)(AGG[start:stop], other, out=AGG[start:stop])
 
-    def _grid_cover(self, cover, mu, strength, H, AGG, implication):
+    def _grid_cover(self, cover, mu, strength, H, H_units, AGG, implication):
         """The output set at every sample at once: the covering units' strengths gathered into
-        H [covering unit, sample, B]."""
+        H [covering unit, sample, B] (``H_units``: its rows, as views made once)."""
         strength.take(cover, axis=0, out=H, mode="clip")
         implication(H, mu, out=H)
         if len(H) == 1:
@@ -401,8 +411,8 @@ class Interpreter:
             AGG[...] = H[0]
             for d in range(1, len(H)):
                 _probor_into(AGG, H[d])
-        elif len(H) == 2:  # one binary call costs half a reduce's
-            (np.add if self.aggregation == 1 else np.maximum)(H[0], H[1], out=AGG)
+        elif len(H) == 2:  # one binary call costs a third of a reduce's
+            (np.add if self.aggregation == 1 else np.maximum)(H_units[0], H_units[1], out=AGG)
         else:
             (np.add if self.aggregation == 1 else np.maximum).reduce(H, axis=0, out=AGG)
 
