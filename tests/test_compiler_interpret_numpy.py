@@ -46,17 +46,19 @@ def test_tables_name_how_each_output_is_computed():
         update={"operators": paper_rulebook().operators.model_copy(update={"defuzzifier": "bisector"})}
     )
     assert _kinds(bisector, "exact") == ["rows"]
-    # the compiled loop takes Mamdani grids over shapes it has a scalar form of, nothing else
-    assert lowered.loop_covers(lowered.tables(build_plan(paper_rulebook()), "matlab"))
+    # the compiled loop takes grids, exact mode's closed form and Sugeno over shapes it has a
+    # scalar form of; not points, expression outputs or exact mode integrated row by row
     for rulebook, mode in (
-        (rb, "matlab"),
+        (paper_rulebook(), "matlab"),
         (paper_rulebook(), "exact"),
         (fuzzyc.load(FOREIGN / "sugeno1.fis"), "matlab"),
     ):
+        assert lowered.loop_covers(lowered.tables(build_plan(rulebook), mode))
+    for rulebook, mode in ((rb, "matlab"), (bisector, "exact")):
         assert not lowered.loop_covers(lowered.tables(build_plan(rulebook), mode))
 
 
-@pytest.mark.parametrize("size", [(2, 3), (3, 5), (2, 7)])
+@pytest.mark.parametrize("size", [(2, 3), (3, 5), (2, 7), (5, 2)])
 def test_interpreter_equals_loop_on_grid_rulebooks(size):
     pytest.importorskip("numba")
     rb = fuzzyc.loads(grid_rulebook(*size), path="grid.fz")
@@ -64,6 +66,10 @@ def test_interpreter_equals_loop_on_grid_rulebooks(size):
     loop, numpy = fuzzyc.compile(rb), fuzzyc.compile(rb, jit=False)
     assert loop.jit and not numpy.jit
     np.testing.assert_allclose(numpy(X), loop(X), rtol=0, atol=1e-12)
+    # a small batch and one row take the AND chains (binary minimums up to 4 atoms, else a reduce)
+    assert numpy._interpret.flat is not None
+    np.testing.assert_allclose(numpy(X[:50]), loop(X[:50]), rtol=0, atol=1e-12)
+    np.testing.assert_allclose([numpy.row(*x)[0] for x in X[:10]], loop(X[:10]), rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("mode,column", [("matlab", 1), ("exact", 2)])
@@ -79,9 +85,9 @@ def test_interpreter_matches_the_conformance_set(mode, column):
     [lambda: fuzzyc.loads(KINDS, path="kinds.fz"), lambda: fuzzyc.load(FOREIGN / "sugeno1.fis")],
     ids=["points-expression-policies", "sugeno"],
 )
-def test_standalone_module_equals_kernel_beyond_the_loop(rulebook):
+def test_standalone_module_equals_the_interpreter(rulebook):
     rb = rulebook()
-    k = fuzzyc.compile(rb)
+    k = fuzzyc.compile(rb, jit=False)  # (the compiled loop takes Sugeno: it sums in another order)
     assert not k.jit and k.source == module_source(rb)
     namespace = {}
     exec(module_source(rb), namespace)
@@ -112,3 +118,43 @@ def test_exact_mode_without_a_closed_form_is_refused_by_the_standalone_module():
     with pytest.raises(ValueError, match="no per-row integration for exact mode"):
         namespace["evaluate"](np.array([[0.1, 0.0, 3.0]]))
     assert np.isfinite(k(np.array([[0.1, 0.0, 3.0]]))).all()
+
+
+@pytest.mark.parametrize(
+    "rulebook,defuzz",
+    [
+        (paper_rulebook, "matlab"),
+        (paper_rulebook, "exact"),
+        (lambda: fuzzyc.loads(KINDS, path="kinds.fz"), "matlab"),
+        (lambda: fuzzyc.load(FOREIGN / "sugeno1.fis"), "matlab"),
+    ],
+    ids=["paper", "paper-exact", "points-expression-policies", "sugeno"],
+)
+def test_one_row_path_equals_the_batch(rulebook, defuzz):
+    """A single row without the compiled loop takes the interpreter's one-row path (policies on
+    floats, buffers kept per width, the centroid's division on floats): the batch's numbers."""
+    rb = rulebook()
+    k = fuzzyc.compile(rb, defuzz=defuzz, jit=False)
+    lo = np.array([v.range[0] for v in rb.inputs])
+    hi = np.array([v.range[1] for v in rb.inputs])
+    X = np.random.default_rng(5).uniform(lo, hi, (50, len(lo)))
+    X[0] = lo
+    X[1] = hi
+    batch = k(X)
+    ones = np.array([k(x[None, :])[0] for x in X])
+    np.testing.assert_allclose(ones, batch, rtol=0, atol=1e-12)
+    rows = np.array([k.row(*x) for x in X]).reshape(batch.shape)
+    np.testing.assert_array_equal(rows, ones)  # the same path
+    named = np.array([k(**dict(zip(k._names, x))) for x in X]).reshape(batch.shape)
+    np.testing.assert_array_equal(named, ones)
+
+
+def test_one_row_path_keeps_policies_and_errors():
+    k = fuzzyc.compile(fuzzyc.loads(KINDS, path="kinds.fz"), jit=False)
+    assert np.isnan(k.row(5.0, 3.0)).all()  # v out of range: the nan policy blanks the row
+    assert np.isnan(k(np.array([[5.0, 3.0]]))).all()
+    with pytest.raises(InputError, match=r"input 'd' = 11.0 at row 0 is outside its range"):
+        k.row(11.0, 0.0)
+    with pytest.raises(InputError, match=r"input 'd' is NaN at row 0"):
+        k(np.array([[np.nan, 0.0]]))
+    assert k.row(5, 0) == k.row(5.0, 0.0)
