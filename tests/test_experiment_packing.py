@@ -94,7 +94,7 @@ def numbers(report):
             return {
                 k: strip(v)
                 for k, v in value.items()
-                if k not in ("wall_time_s", "population", "source", "env_steps_per_s", "wall_time_per_task_s")
+                if k not in ("wall_time_s", "work_s", "population", "source", "env_steps_per_s", "wall_time_per_task_s")
             }
         if isinstance(value, list):
             return [strip(v) for v in value]

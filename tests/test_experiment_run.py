@@ -98,6 +98,10 @@ def test_results_have_every_cell_and_the_pictures(local_run):
     assert len(report["evaluations"]) == 8 and len(report["trainings"]) == 4
     assert set(report["reward_cost"]) == {"fuzzy", "constant"}
     assert all(v["kernel_us_per_call"] > 0 and v["env_step_us"] > 0 for v in report["reward_cost"].values())
+    work = report["work_s"]  # what the runs recorded: all of it even where a resume reused them
+    assert work["training_s"] > 0 and work["evaluations_s"] > 0 and work["drivers_s"] > 0
+    assert f"{sum(work.values()):.0f} s in all" in (out / "results.md").read_text()
+
     table = (out / "results.md").read_text()
     for rulebook in ("fuzzy", "constant"):
         for m in ("simple", "random"):
@@ -168,3 +172,20 @@ def test_cli_errors_are_one_line(tmp_path):
         errors = [line for line in lines if line.startswith("fuzzynav experiment: error: ")]
         assert len(errors) == 1 and expected in errors[0], done.stderr
         assert all(line in errors or line.startswith("fuzzynav experiment: warning: ") for line in lines), done.stderr
+
+
+def test_work_seconds_count_a_population_once_and_every_evaluation():
+    from agents.experiment.results import work_seconds
+
+    pop = {"dir": "/runs/x/populations/abc", "size": 2}
+    trainings = [
+        {"rulebook": "a", "seed": 0, "wall_time_s": 100.0, "population": pop},
+        {"rulebook": "a", "seed": 1, "wall_time_s": 100.0, "population": pop},  # the same population's time
+        {"rulebook": "b", "seed": 0, "wall_time_s": 30.0},
+    ]
+    evaluations = [{"wall_time_s": 2.0}, {"wall_time_s": 3.0, "reused": True}]
+    assert work_seconds(trainings, evaluations, [{"wall_time_s": 1.5}]) == {
+        "training_s": 130.0,
+        "evaluations_s": 5.0,
+        "drivers_s": 1.5,
+    }

@@ -144,12 +144,13 @@ def run_experiment(spec: Spec, out: Path, executor, *, measure_cost: bool = True
         "reward_cost": cost,
         "wall_time_s": wall,
     }
+    report["work_s"] = results.work_seconds(report["trainings"], report["evaluations"], report["reference_drivers"])
     if pictures:
         from agents.experiment import pictures as drawing
 
         report["pictures"] = drawing.draw_all(spec, plan, report, out, _say)
     rundir.write_json(out / "results.json", report)
-    text = results.markdown(spec, cells, report["trainings"], cost, wall)
+    text = results.markdown(spec, cells, report["trainings"], cost, wall, report["work_s"])
     write_text_atomic(out / "results.md", text)
     _say(f"done in {wall:.0f} s: {out / 'results.md'}")
     return report

@@ -187,7 +187,24 @@ def _stat(stat: dict, pattern: str) -> str:
     return text
 
 
-def markdown(spec: Spec, cells: list[dict], trainings: list[dict], cost: dict | None, wall_s: float) -> str:
+def work_seconds(trainings: list[dict], evaluations: list[dict], driven: list[dict]) -> dict:
+    """The seconds the experiment's work took as its runs recorded them, so a resumed experiment
+    still reports all of it: each population's training once (its members share one wall time,
+    which adds up over resumes), and every evaluation and reference-driver run, reused or not."""
+    populations = {}
+    for t in trainings:
+        key = (t.get("population") or {}).get("dir") or f"{t['rulebook']}-{t['seed']}"
+        populations[key] = max(populations.get(key, 0.0), float(t.get("wall_time_s") or 0.0))
+    return {
+        "training_s": sum(populations.values()),
+        "evaluations_s": sum(float(e.get("wall_time_s") or 0.0) for e in evaluations),
+        "drivers_s": sum(float(d.get("wall_time_s") or 0.0) for d in driven),
+    }
+
+
+def markdown(
+    spec: Spec, cells: list[dict], trainings: list[dict], cost: dict | None, wall_s: float, work: dict | None = None
+) -> str:
     lines = [
         f"# {spec.name} (profile {spec.profile})",
         "",
@@ -234,4 +251,12 @@ def markdown(spec: Spec, cells: list[dict], trainings: list[dict], cost: dict | 
             f"{_num(t['average_reward'], '{:.2f}')} | {_num(t.get('wall_time_s'), '{:.0f}')} |"
         )
     lines += ["", f"Experiment wall time: {wall_s:.0f} s."]
+    if work:
+        total = sum(work.values())
+        lines[-1] = (
+            f"Experiment wall time: {wall_s:.0f} s in this process. Its work, as each run recorded it (over "
+            f"every resume, on however many workers): {work['training_s']:.0f} s of training, "
+            f"{work['evaluations_s']:.0f} s of evaluations and {work['drivers_s']:.0f} s of reference drivers, "
+            f"{total:.0f} s in all ({total / 3600:.1f} h)."
+        )
     return "\n".join(lines) + "\n"
