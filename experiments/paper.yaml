@@ -47,13 +47,11 @@ trajectories_map: office
 default_profile: paper
 
 profiles:
-  # paper: the paper's budget, the default: hours. Running since 17 Dec 2026 as one population
-  # of the 6 agents on one core (`--workers 1`), resumed after each stop, 1.57 M steps per agent
-  # after 2.6 h (~170 steps/s per agent, with the other core busy); docs/results.md has the interim
-  # evaluation. Each agent takes up to 6000 episodes of 600-1000 steps unless the stop value is
-  # reached: 3.6-6 M steps, 6-10 h on one worker, about half that on 2 (populations of 3 side by
-  # side). Evaluation ran at 54 000-76 000 robot-steps/s: at most 6 M steps per agent and map, 24
-  # of them, <= 25 min.
+  # paper: the paper's budget, the default: hours. Run on 17 Dec 2026 as one population of the 6
+  # agents on one core (`--workers 1`), resumed after each stop: 3.55-4.92 M steps per agent, 6.5 h
+  # of training (with the other core busy), then 24 evaluations of 6000 tasks in 18 min; 6.8 h in
+  # all. docs/results.md has its table. On 2 workers (populations of 3 side by side) it should take
+  # about half (not measured).
   paper:
     training:
       episodes: 6000       # per agent, as the paper (MATLAB allows up to 10000)
