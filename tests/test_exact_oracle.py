@@ -10,7 +10,7 @@ from spec_paper import paper_rulebook
 from test_compiler_semantics import _points
 
 from fuzzyc.compiler import reference
-from fuzzyc.membership import LinearZ, Trapezoid, Triangle
+from fuzzyc.membership import LinearZ, Points, Trapezoid, Triangle
 from fuzzyc.model import FuzzyOutput, Input, Rulebook, Term
 from fuzzyc.rules import Consequent, Is, Not, Rule
 
@@ -54,6 +54,30 @@ def _one_rule(shape, method, lo=-1.0, hi=1.0):
 def test_reference_exact_values_known_by_hand(method, shape, strength, want):
     got = reference.evaluate(_one_rule(shape, method), {"x": strength}, "exact")["y"]
     assert got == pytest.approx(want, abs=1e-10)
+
+
+# A rise of 1 over 1e-5, a slow fall to 0.8 and 0.8 on to the range's end (points keep their last
+# value): a line over the steep piece misses its end by its slope times y's rounding (~1e-11),
+# more than the 1e-12 below the top that the top set allows. Strengths up to 0.75, under 0.8:
+# min clips the set into the plateau [2 + 1e-5 s, 2.4], prod keeps its one top at the vertex.
+STEEP = Points(points=((2.0, 0.0), (2.00001, 1.0), (2.2, 0.8)))
+STRENGTHS = np.linspace(0.05, 0.75, 15)
+STEEP_TOPS = [
+    ("min", "som", 2.0 + 1e-5 * STRENGTHS),
+    ("min", "lom", np.full_like(STRENGTHS, 2.4)),
+    ("min", "mom", (2.0 + 1e-5 * STRENGTHS + 2.4) / 2),
+    ("prod", "som", np.full_like(STRENGTHS, 2.00001)),
+    ("prod", "lom", np.full_like(STRENGTHS, 2.00001)),
+    ("prod", "mom", np.full_like(STRENGTHS, 2.00001)),
+]
+
+
+@pytest.mark.parametrize(("implication", "method", "want"), STEEP_TOPS)
+def test_maxima_of_a_steep_rise_known_by_hand(implication, method, want):
+    rb = with_operators(_one_rule(STEEP, method, lo=1.5, hi=2.4), implication=implication)
+    got = [reference.evaluate(rb, {"x": s}, "exact")["y"] for s in STRENGTHS]
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(compiled(rb, defuzz="exact")(STRENGTHS[:, None]), want, rtol=0, atol=1e-10)
 
 
 def test_reference_declines_a_top_in_two_places():

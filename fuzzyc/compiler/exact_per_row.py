@@ -196,6 +196,8 @@ def evaluate(S, t: ExactTables, out):
     elif method == "bisector":
         value = pieces_bisector(ROWS, a, h, f0, f1, area, total)
     else:
+        at = _aggregate(S, t.shapes, t.implication, t.aggregation, np.concatenate([a[:, :1], b], axis=1))
+        f0, f1 = ends_on_the_set(ROWS, a, b, f0, f1, at)
         value = pieces_max_set(ROWS, a, b, f0, f1, method)
         fired = np.maximum(f0, f1).max(axis=1) > 0
     out[...] = np.where(fired, value, t.no_fire)
@@ -264,9 +266,28 @@ def pieces_bisector(xp, a, h, f0, f1, area, total):
     return a0 + xp.where(xp.isfinite(tt), xp.minimum(xp.maximum(tt, 0.0), hh), 0.0)
 
 
+LINE_ROUNDING = 16 * np.finfo(float).eps
+"""How far a piece's line may miss the set at its ends, per unit of slope and of |y|: the Gauss
+points, the ends and a clip point inside the piece are each rounded to y's precision."""
+
+
+def ends_on_the_set(xp, a, b, f0, f1, at):
+    """The pieces' end values that ``pieces_max_set`` reads: the set itself at a breakpoint
+    (``at`` [B, K + 1], evaluated there) where the piece's line meets it within the line's
+    rounding, the line's value (the piece's one-sided limit) where the set jumps. The line through
+    a steep piece's Gauss points misses its ends by its slope times y's rounding (a rise of 1 over
+    1e-5 near y = 2: 4e-11), more than the 1e-12 below the top that the top set allows: reaching
+    past a clip level, it was the top, and the plateau beside it fell out of the top set."""
+    g0, g1 = at[:, :-1], at[:, 1:]
+    h = b - a
+    slack = LINE_ROUNDING * xp.maximum(xp.abs(a), xp.abs(b)) * xp.abs(f1 - f0) / xp.safe(h)
+    return xp.where(xp.abs(f0 - g0) <= slack, g0, f0), xp.where(xp.abs(f1 - g1) <= slack, g1, f1)
+
+
 def pieces_max_set(xp, a, b, f0, f1, method):
     """mom / som / lom of where the linear pieces are at their top, as ``reference`` defines it:
-    within 1e-12 of it, each piece's part at or above that level by its ends and its crossing."""
+    within 1e-12 of it, each piece's part at or above that level by its ends and its crossing.
+    ``f0``, ``f1``: the pieces' values at their ends (``ends_on_the_set``)."""
     top = xp.rowmax(xp.maximum(f0, f1))
     level = top - 1e-12 * xp.maximum(top, 1.0)
     in0, in1 = f0 >= level, f1 >= level
