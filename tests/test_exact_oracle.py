@@ -3,6 +3,8 @@
 paper rulebook and on generated rulebooks. The reference itself is held to sets whose answers
 are known by hand."""
 
+import math
+
 import numpy as np
 import pytest
 from rulebook_strategies import SAMPLE_SIZE, compiled, sample, with_operators
@@ -10,7 +12,7 @@ from spec_paper import paper_rulebook
 from test_compiler_semantics import _points
 
 from fuzzyc.compiler import reference
-from fuzzyc.membership import LinearZ, Points, Trapezoid, Triangle
+from fuzzyc.membership import LinearZ, Points, Sigmoid, Trapezoid, Triangle
 from fuzzyc.model import FuzzyOutput, Input, Rulebook, Term
 from fuzzyc.rules import Consequent, Is, Not, Rule
 
@@ -78,6 +80,27 @@ def test_maxima_of_a_steep_rise_known_by_hand(implication, method, want):
     got = [reference.evaluate(rb, {"x": s}, "exact")["y"] for s in STRENGTHS]
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-10)
     np.testing.assert_allclose(compiled(rb, defuzz="exact")(STRENGTHS[:, None]), want, rtol=0, atol=1e-10)
+
+
+def _sigmoid_bisector_by_hand(w, a=60.0, c=0.8, lo=0.0, hi=1.0):
+    """Bisector of min(w, sigmoid) on [lo, hi], the sigmoid rising through w inside: its area up
+    to y is log(1 + exp(a (y - c))) / a, and half the area lies past the crossing."""
+    area_to = lambda y: math.log1p(math.exp(a * (y - c))) / a  # noqa: E731
+    crossing = c + math.log(w / (1 - w)) / a
+    rise = area_to(crossing) - area_to(lo)
+    total = rise + w * (hi - crossing)
+    return crossing + (total / 2 - rise) / w
+
+
+def test_bisector_of_a_weakly_fired_smooth_set_known_by_hand():
+    # the adaptive mesh's error is relative to each row's height: absolute to the range, a rule
+    # fired at 1e-9 had its bisector off by 6e-6 (the clip point's kink left coarse)
+    rb = _one_rule(Sigmoid(a=60.0, c=0.8), "bisector", lo=0.0, hi=1.0)
+    strengths = np.array([1e-9, 1e-7, 1e-5, 1e-3, 0.1, 0.5])
+    want = [_sigmoid_bisector_by_hand(w) for w in strengths]
+    got = [reference.evaluate(rb, {"x": w}, "exact")["y"] for w in strengths]
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(compiled(rb, defuzz="exact")(strengths[:, None]), want, rtol=0, atol=1e-10)
 
 
 def test_reference_declines_a_top_in_two_places():

@@ -12,7 +12,9 @@ which the set is a polynomial of degree n_units, integrated exactly by Gauss-Leg
 
 Other shapes, or probabilistic OR with another defuzzifier: adaptive Simpson on a mesh shared by the rows of
 a chunk, refined until every interval's error estimate is within ``SMOOTH_TOLERANCE`` times its
-share of the range (so each integral's error is at most about ``SMOOTH_TOLERANCE * (hi - lo)``).
+share of the range and the row's height (its strengths' sum, at most 1), so each integral's
+error is at most about ``SMOOTH_TOLERANCE * (hi - lo)`` times that height and a centroid's does
+not grow as the rules fire more weakly.
 The bisector is the root of the running area, inside its mesh interval by the quartic Boole's
 rule integrates; mom, som and lom take the top from the mesh refined by golden section and the
 top's edges by bisection on the set itself, so neither depends on the mesh's spacing.
@@ -334,6 +336,11 @@ def adaptive(S, t: ExactTables):
     area = np.zeros(B)
     moment = np.zeros(B)
     mesh_f, done_a, done_b = [], [], []
+    # each row's error relative to its set's height (at most its strengths' sum), so a rule fired
+    # at 1e-9 gets its centroid as accurately as one fired at 1; capped at 1: no row is refined
+    # less than an error absolute to the range asks
+    height = np.minimum(S.sum(axis=0), 1.0)
+    height = np.where(height > 0, height, 1.0)[:, None]
     for depth in range(MAX_DEPTH + 1):
         m = (a + b) / 2
         pts = np.concatenate([a, (a + m) / 2, m, (m + b) / 2, b])
@@ -346,7 +353,7 @@ def adaptive(S, t: ExactTables):
         ya, ylm, ym, yrm, yb = a - c, (a + m) / 2 - c, m - c, (m + b) / 2 - c, b - c
         coarse_m = h / 6 * (ya * fa + 4 * ym * fm + yb * fb)
         fine_m = h / 12 * (ya * fa + 4 * ylm * flm + 2 * ym * fm + 4 * yrm * frm + yb * fb)
-        err = np.maximum(np.abs(fine - coarse), np.abs(fine_m - coarse_m)).max(axis=0) / 15
+        err = (np.maximum(np.abs(fine - coarse), np.abs(fine_m - coarse_m)) / height).max(axis=0) / 15
         ok = (err <= SMOOTH_TOLERANCE * h) | (depth == MAX_DEPTH)
         area += (fine[:, ok] + (fine[:, ok] - coarse[:, ok]) / 15).sum(axis=1)
         moment += (fine_m[:, ok] + (fine_m[:, ok] - coarse_m[:, ok]) / 15).sum(axis=1)
