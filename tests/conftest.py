@@ -1,5 +1,6 @@
 """Hypothesis runs derandomized by default, so the suite (and CI) sees the same examples every
-time and a failure reproduces; explore fresh examples with
+time and a failure reproduces, whatever else a run imports (``stable_draws``); explore fresh
+examples with
 
     HYPOTHESIS_PROFILE=explore python -m pytest          # random seeds, the local example DB
 """
@@ -8,10 +9,21 @@ import os
 
 import pytest
 from hypothesis import settings
+from stable_draws import code_constants_ignored
 
 settings.register_profile("default", derandomize=True)
 settings.register_profile("explore", derandomize=False)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
+
+
+@pytest.fixture(autouse=True, scope="session")
+def draws_independent_of_imports():
+    """Derandomised examples without the literals Hypothesis collects from the imported modules."""
+    if settings().derandomize:
+        with code_constants_ignored():
+            yield
+    else:
+        yield
 
 
 @pytest.fixture

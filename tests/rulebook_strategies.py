@@ -11,9 +11,11 @@ inside its range) is drawn again.
 
 import functools
 import os
+import zlib
 
-from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import HealthCheck, Phase, given, seed, settings
 from hypothesis import strategies as st
+from stable_draws import code_constants_ignored
 
 import fuzzyc
 from fuzzyc.checker import check
@@ -157,25 +159,45 @@ def rulebooks(smooth_out=True, defuzzifiers=("centroid", "bisector", "mom", "som
     return _rulebooks(smooth_out, defuzzifiers, operators).filter(passes_checker)
 
 
+DRAWN_TOGETHER = 8
+"""Rulebooks per Hypothesis example in ``sample``: more and a list often outgrows Hypothesis's
+buffer for one example."""
+
+
 @functools.cache
 def sample(smooth_out: bool = True) -> tuple[Rulebook, ...]:
-    """``SAMPLE_SIZE`` rulebooks, drawn the first time a test asks and shared from then on
-    (derandomised like every property test here; ``HYPOTHESIS_PROFILE=explore`` draws afresh)."""
+    """``SAMPLE_SIZE`` rulebooks, drawn the first time a test asks and shared from then on; the
+    first ``k`` are the same for any ``SAMPLE_SIZE >= k``.
+
+    Independent draws: lists of ``DRAWN_TOGETHER``, one Hypothesis example each, not one
+    example a rulebook, as Hypothesis makes most later examples by mutating earlier ones (a third
+    of them were near copies). Derandomised like every property test here, from seeds that are the
+    call's arguments, and without Hypothesis's literals from the imported modules' source
+    (``stable_draws``): the same rulebooks in every process, whatever it imported or drew before.
+    ``HYPOTHESIS_PROFILE=explore`` draws afresh."""
+    lists = -(-SAMPLE_SIZE // DRAWN_TOGETHER)
+    return tuple(rulebook for k in range(lists) for rulebook in _drawn_together(smooth_out, k))[:SAMPLE_SIZE]
+
+
+def _drawn_together(smooth_out: bool, k: int) -> list[Rulebook]:
     drawn = []
 
     @settings(
-        max_examples=SAMPLE_SIZE,
+        max_examples=2,
         phases=[Phase.generate],
         database=None,
         deadline=None,
         suppress_health_check=list(HealthCheck),
     )
-    @given(rulebooks(smooth_out=smooth_out))
-    def draw(rulebook):
-        drawn.append(rulebook)
+    @given(st.lists(rulebooks(smooth_out=smooth_out), min_size=DRAWN_TOGETHER, max_size=DRAWN_TOGETHER))
+    def draw(rulebooks):
+        drawn[:] = rulebooks  # the last example's: the first is every choice at its simplest
 
-    draw()
-    return tuple(drawn)
+    if settings().derandomize:
+        draw = seed(zlib.crc32(f"sample(smooth_out={smooth_out}), list {k}".encode()))(draw)
+    with code_constants_ignored():
+        draw()
+    return drawn
 
 
 def with_operators(rulebook: Rulebook, **operators) -> Rulebook:
