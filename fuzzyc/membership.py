@@ -6,9 +6,8 @@ MATLAB's Fuzzy Logic Toolbox writes them (``trimf [a b c]``, ``gaussmf [sigma c]
 toolbox's name for the shape. Shapes say nothing about how to evaluate them: that is the
 compiler's job, in two definitions per shape, one per kind of code: array code for numpy and
 torch (``fuzzyc.compiler.membership_array``) and scalar code for the compiled loop
-(``fuzzyc.compiler.loop_numba``; the generated one-row Python function still inlines its own
-triangle, trapezoid and gaussian); the reference evaluator (``fuzzyc.compiler.reference``) keeps
-its own, independent of both.
+(``fuzzyc.compiler.loop_numba``); the tests' reference evaluator (``tests/reference_evaluator.py``,
+the oracle) keeps its own, independent of both.
 """
 
 from __future__ import annotations

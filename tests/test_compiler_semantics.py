@@ -6,13 +6,14 @@ import math
 
 import numpy as np
 import pytest
+import reference_evaluator as reference
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 from rulebook_strategies import SAMPLE_SIZE, compiled, sample, with_operators
 from spec_paper import paper_rulebook
 
 import fuzzyc
-from fuzzyc.compiler import InputError, kernel, reference
+from fuzzyc.compiler import InputError, kernel
 from fuzzyc.compiler import membership_array as mfn
 from fuzzyc.expression import Binary, Name, Number
 from fuzzyc.membership import (

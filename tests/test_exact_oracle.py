@@ -1,17 +1,19 @@
 """Exact-mode bisector, mom, som and lom against the reference's quadrature of the aggregated set
-(``fuzzyc.compiler.reference``, independent of the compiler's closed forms and meshes): on the
+(``tests/reference_evaluator.py``, independent of the compiler's closed forms and meshes): on the
 paper rulebook and on generated rulebooks. The reference itself is held to sets whose answers
 are known by hand."""
 
+import ast
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+import reference_evaluator as reference
 from rulebook_strategies import SAMPLE_SIZE, compiled, sample, with_operators
 from spec_paper import paper_rulebook
 from test_compiler_semantics import _points
 
-from fuzzyc.compiler import reference
 from fuzzyc.membership import LinearZ, Points, Sigmoid, Trapezoid, Triangle
 from fuzzyc.model import FuzzyOutput, Input, Rulebook, Term
 from fuzzyc.rules import Consequent, Is, Not, Rule
@@ -101,6 +103,13 @@ def test_bisector_of_a_weakly_fired_smooth_set_known_by_hand():
     got = [reference.evaluate(rb, {"x": w}, "exact")["y"] for w in strengths]
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-10)
     np.testing.assert_allclose(compiled(rb, defuzz="exact")(strengths[:, None]), want, rtol=0, atol=1e-10)
+
+
+def test_reference_is_independent_of_the_compiler():
+    tree = ast.parse(Path(reference.__file__).read_text())
+    imported = [a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names]
+    imported += [n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)]
+    assert imported and not [m for m in imported if m.startswith("fuzzyc.compiler")]
 
 
 def test_reference_declines_a_top_in_two_places():

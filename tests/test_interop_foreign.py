@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import reference_evaluator as reference
 
 import fuzzyc
-from fuzzyc.compiler import reference
 from fuzzyc.compiler.standalone import module_source
 from fuzzyc.loader import parse
 

@@ -287,7 +287,8 @@ def ends_on_the_set(xp, a, b, f0, f1, at):
 
 
 def pieces_max_set(xp, a, b, f0, f1, method):
-    """mom / som / lom of where the linear pieces are at their top, as ``reference`` defines it:
+    """mom / som / lom of where the linear pieces are at their top, as the tests' oracle
+    (``tests/reference_evaluator.py``) defines it:
     within 1e-12 of it, each piece's part at or above that level by its ends and its crossing.
     ``f0``, ``f1``: the pieces' values at their ends (``ends_on_the_set``)."""
     top = xp.rowmax(xp.maximum(f0, f1))
@@ -426,7 +427,7 @@ def mesh_bisector(a, h, f):
 
 
 def mesh_max_set(S, t: ExactTables, a, h, f):
-    """mom, som or lom of where the set is at its top, as ``reference`` defines it: the top
+    """mom, som or lom of where the set is at its top, as the tests' oracle defines it: the top
     (the best mesh point, refined by golden section between its neighbours), the level 1e-12
     below it, and the edges of each run of points at that level found by bisection, so plateaus
     count by their length and their edges are exact, whatever the mesh spacing. Returns

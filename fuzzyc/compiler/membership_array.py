@@ -9,8 +9,8 @@ once, ``x`` [B, n] against parameters [n]). The formulas follow the toolbox's in
 text serves Python floats and differentiable tensors alike; divisions go through ``safe``, so no
 parameter and no input (+-inf included) divides by zero.
 
-The compiled loop's scalar definitions are in ``loop_numba``; the reference evaluator
-(``reference``) is independent of both.
+The compiled loop's scalar definitions are in ``loop_numba``; the tests' reference evaluator
+(``tests/reference_evaluator.py``, the oracle) is independent of both.
 """
 
 from __future__ import annotations

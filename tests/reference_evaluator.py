@@ -1,5 +1,6 @@
 """A slow, obviously-correct evaluator: one row at a time, plain loops over rules and samples,
-membership functions transcribed from the toolbox's index assignments. Tests only.
+membership functions transcribed from the toolbox's index assignments: the tests' oracle,
+independent of the compiler (it imports nothing from ``fuzzyc.compiler``).
 
 ``evaluate(rulebook, {input: value}, defuzz)`` -> {output: value}. ``exact`` integrates the
 aggregated set with scipy's adaptive quadrature split at the terms' parameters and where a
