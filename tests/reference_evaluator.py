@@ -10,12 +10,14 @@ integral reaches half the area (a root of it, by brentq); mom, som and lom read 
 the aggregated set is at its top, found from a dense sample, the kinks, and bounded
 maximisation near the best samples. Where the answer is not a continuous function of the
 inputs (a vanishing area, the half area reached in a gap, the top reached in several separate
-places), the reference declines: NaN.
+places) or rounding decides it (a top set whose edge one rounding of the set moves by more than
+1e-6 of the range), the reference declines: NaN.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 import warnings
 
 from scipy.integrate import quad as _quad
@@ -368,8 +370,18 @@ def _bisector(mu, cuts, areas, total) -> float:
     return cuts[-1]
 
 
+ROUNDING = sys.float_info.epsilon
+"""One rounding of the set, relative to its top."""
+CONDITION = 1e-6
+"""How far (relative to the range) one rounding of the set may move the top set's edge before the
+reference declines: the tolerance the maxima of smooth sets are compared to."""
+
+
 def _of_maxima(mu, cuts, method, n=2001) -> float:
-    """mom, som or lom of the set where ``mu`` reaches its top; NaN where that set is in several parts."""
+    """mom, som or lom of the set where ``mu`` reaches its top; NaN where that set is in several
+    parts, or where rounding places its edge: the set leaves its top so slowly there (7e-12 per
+    unit, seen, where probabilistic OR added a falling term to one at 1 - 6e-12) that one
+    rounding of the set moves the edge by more than ``CONDITION`` of the range."""
     lo, hi = cuts[0], cuts[-1]
     ys = sorted(set(cuts) | {lo + (hi - lo) * k / (n - 1) for k in range(n)})
     ms = [mu(y) for y in ys]
@@ -386,6 +398,7 @@ def _of_maxima(mu, cuts, method, n=2001) -> float:
     top = max(ms)
     level = top - 1e-12 * max(top, 1.0)
     parts: list[list[float]] = []  # [start, end] of each run of samples at the top
+    slopes = []  # how fast the set falls away from each edge: to the sample outside it
     for k, (y, m) in enumerate(zip(ys, ms)):
         if m < level:
             continue
@@ -393,12 +406,17 @@ def _of_maxima(mu, cuts, method, n=2001) -> float:
             k == 0 or ms[k - 1] < level or any(mu(ys[k - 1] + (y - ys[k - 1]) * f) < level for f in (0.25, 0.5, 0.75))
         )
         if not parts or gap_before:
-            parts.append([_edge(mu, level, ys[k - 1], y) if k > 0 and ms[k - 1] < level else y, y])
+            start = y
+            if k > 0 and ms[k - 1] < level:
+                start = _edge(mu, level, ys[k - 1], y)
+                slopes.append((level - ms[k - 1]) / max(start - ys[k - 1], 1e-300))
+            parts.append([start, y])
         else:
             parts[-1][1] = y
         if k + 1 < len(ys) and ms[k + 1] < level:
             parts[-1][1] = _edge(mu, level, ys[k + 1], y)
-    if len(parts) > 1:
+            slopes.append((level - ms[k + 1]) / max(ys[k + 1] - parts[-1][1], 1e-300))
+    if len(parts) > 1 or any(ROUNDING * max(top, 1.0) > CONDITION * (hi - lo) * s for s in slopes):
         return math.nan
     a, b = parts[0]
     if method == "mom":

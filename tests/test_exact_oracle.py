@@ -122,6 +122,16 @@ def test_reference_declines_a_top_in_two_places():
     assert np.isnan(reference.evaluate(rb, {"x": 0.5}, "exact")["y"])
 
 
+@pytest.mark.parametrize(("fall", "want"), [(7e-6, 1e-12 / 7e-6), (7e-12, math.nan)])
+def test_reference_declines_a_top_edge_that_rounding_places(fall, want):
+    # the set falls from 1 by ``fall`` over [0, 1]; its top set ends 1e-12 below the top, at
+    # 1e-12 / fall, give or take one rounding of the set (2e-16) over the fall: 3e-11 by 7e-6,
+    # 3e-5 by 7e-12
+    rb = _one_rule(Points(points=((0.0, 1.0), (1.0, 1.0 - fall))), "lom", lo=0.0, hi=1.0)
+    got = reference.evaluate(rb, {"x": 1.0}, "exact")["y"]
+    assert got == pytest.approx(want, abs=1e-10, nan_ok=True)
+
+
 def _compare(rb, X, tolerance=1e-7):
     """Kernel against reference where the reference answers; ``tolerance`` relative to the output range."""
     got, want = compiled(rb, defuzz="exact")(X), _reference(rb, X)
