@@ -1,6 +1,6 @@
 """Hypothesis draws that depend on the strategies and the seed alone, not on what was imported.
 
-Recent Hypothesis versions now and then draws a literal it collected from the source of every
+Recent Hypothesis versions now and then draw a literal they collected from the source of every
 non-test module in ``sys.modules`` (its "local constants"). So a derandomised test's examples
 change with the ``fuzzyc`` modules the process happened to import before it, and with any literal
 edited anywhere in ``fuzzyc``: moving a module out of the package changed the rulebooks the
@@ -14,7 +14,10 @@ from __future__ import annotations
 
 import contextlib
 
-from hypothesis.internal.conjecture import providers
+try:
+    from hypothesis.internal.conjecture import providers
+except ImportError:  # a Hypothesis older than the module, and than the pool
+    providers = None
 
 
 def _no_code_constants():
@@ -25,7 +28,7 @@ def _no_code_constants():
 def code_constants_ignored():
     """Within: Hypothesis draws no literals from the imported modules' source (its global
     constants, the same in every process, stay)."""
-    if not hasattr(providers, "_get_local_constants"):  # a Hypothesis before the pool existed
+    if not hasattr(providers, "_get_local_constants"):  # a Hypothesis before the pool existed (or None)
         yield
         return
     previous = providers._get_local_constants
