@@ -1,16 +1,20 @@
 """Exact-mode bisector, mom, som and lom against the reference's quadrature of the aggregated set
-(``fuzzyc.compiler.reference``, independent of the compiler's closed forms and meshes): on the
+(``tests/reference_evaluator.py``, independent of the compiler's closed forms and meshes): on the
 paper rulebook and on generated rulebooks. The reference itself is held to sets whose answers
 are known by hand."""
 
+import ast
+import math
+from pathlib import Path
+
 import numpy as np
 import pytest
+import reference_evaluator as reference
 from rulebook_strategies import SAMPLE_SIZE, compiled, sample, with_operators
 from spec_paper import paper_rulebook
 from test_compiler_semantics import _points
 
-from fuzzyc.compiler import reference
-from fuzzyc.membership import LinearZ, Trapezoid, Triangle
+from fuzzyc.membership import LinearZ, Points, Sigmoid, Trapezoid, Triangle
 from fuzzyc.model import FuzzyOutput, Input, Rulebook, Term
 from fuzzyc.rules import Consequent, Is, Not, Rule
 
@@ -56,6 +60,58 @@ def test_reference_exact_values_known_by_hand(method, shape, strength, want):
     assert got == pytest.approx(want, abs=1e-10)
 
 
+# A rise of 1 over 1e-5, a slow fall to 0.8 and 0.8 on to the range's end (points keep their last
+# value): a line over the steep piece misses its end by its slope times y's rounding (~1e-11),
+# more than the 1e-12 below the top that the top set allows. Strengths up to 0.75, under 0.8:
+# min clips the set into the plateau [2 + 1e-5 s, 2.4], prod keeps its one top at the vertex.
+STEEP = Points(points=((2.0, 0.0), (2.00001, 1.0), (2.2, 0.8)))
+STRENGTHS = np.linspace(0.05, 0.75, 15)
+STEEP_TOPS = [
+    ("min", "som", 2.0 + 1e-5 * STRENGTHS),
+    ("min", "lom", np.full_like(STRENGTHS, 2.4)),
+    ("min", "mom", (2.0 + 1e-5 * STRENGTHS + 2.4) / 2),
+    ("prod", "som", np.full_like(STRENGTHS, 2.00001)),
+    ("prod", "lom", np.full_like(STRENGTHS, 2.00001)),
+    ("prod", "mom", np.full_like(STRENGTHS, 2.00001)),
+]
+
+
+@pytest.mark.parametrize(("implication", "method", "want"), STEEP_TOPS)
+def test_maxima_of_a_steep_rise_known_by_hand(implication, method, want):
+    rb = with_operators(_one_rule(STEEP, method, lo=1.5, hi=2.4), implication=implication)
+    got = [reference.evaluate(rb, {"x": s}, "exact")["y"] for s in STRENGTHS]
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(compiled(rb, defuzz="exact")(STRENGTHS[:, None]), want, rtol=0, atol=1e-10)
+
+
+def _sigmoid_bisector_by_hand(w, a=60.0, c=0.8, lo=0.0, hi=1.0):
+    """Bisector of min(w, sigmoid) on [lo, hi], the sigmoid rising through w inside: its area up
+    to y is log(1 + exp(a (y - c))) / a, and half the area lies past the crossing."""
+    area_to = lambda y: math.log1p(math.exp(a * (y - c))) / a  # noqa: E731
+    crossing = c + math.log(w / (1 - w)) / a
+    rise = area_to(crossing) - area_to(lo)
+    total = rise + w * (hi - crossing)
+    return crossing + (total / 2 - rise) / w
+
+
+def test_bisector_of_a_weakly_fired_smooth_set_known_by_hand():
+    # the adaptive mesh's error is relative to each row's height: absolute to the range, a rule
+    # fired at 1e-9 had its bisector off by 6e-6 (the clip point's kink left coarse)
+    rb = _one_rule(Sigmoid(a=60.0, c=0.8), "bisector", lo=0.0, hi=1.0)
+    strengths = np.array([1e-9, 1e-7, 1e-5, 1e-3, 0.1, 0.5])
+    want = [_sigmoid_bisector_by_hand(w) for w in strengths]
+    got = [reference.evaluate(rb, {"x": w}, "exact")["y"] for w in strengths]
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(compiled(rb, defuzz="exact")(strengths[:, None]), want, rtol=0, atol=1e-10)
+
+
+def test_reference_is_independent_of_the_compiler():
+    tree = ast.parse(Path(reference.__file__).read_text())
+    imported = [a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names]
+    imported += [n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)]
+    assert imported and not [m for m in imported if m.startswith("fuzzyc.compiler")]
+
+
 def test_reference_declines_a_top_in_two_places():
     # two rules, one strength: two separate plateaus at one height, mom is ill-posed there
     rb = _one_rule(Triangle(a=-1, b=-0.5, c=0), "mom")
@@ -64,6 +120,16 @@ def test_reference_declines_a_top_in_two_places():
     rule = rb.rules[0].model_copy(update={"consequents": (Consequent(variable="y", term="u"),)})
     rb = rb.model_copy(update={"outputs": (out,), "rules": rb.rules + (rule,)})
     assert np.isnan(reference.evaluate(rb, {"x": 0.5}, "exact")["y"])
+
+
+@pytest.mark.parametrize(("fall", "want"), [(7e-6, 1e-12 / 7e-6), (7e-12, math.nan)])
+def test_reference_declines_a_top_edge_that_rounding_places(fall, want):
+    # the set falls from 1 by ``fall`` over [0, 1]; its top set ends 1e-12 below the top, at
+    # 1e-12 / fall, give or take one rounding of the set (2e-16) over the fall: 3e-11 by 7e-6,
+    # 3e-5 by 7e-12
+    rb = _one_rule(Points(points=((0.0, 1.0), (1.0, 1.0 - fall))), "lom", lo=0.0, hi=1.0)
+    got = reference.evaluate(rb, {"x": 1.0}, "exact")["y"]
+    assert got == pytest.approx(want, abs=1e-10, nan_ok=True)
 
 
 def _compare(rb, X, tolerance=1e-7):

@@ -12,7 +12,9 @@ which the set is a polynomial of degree n_units, integrated exactly by Gauss-Leg
 
 Other shapes, or probabilistic OR with another defuzzifier: adaptive Simpson on a mesh shared by the rows of
 a chunk, refined until every interval's error estimate is within ``SMOOTH_TOLERANCE`` times its
-share of the range (so each integral's error is at most about ``SMOOTH_TOLERANCE * (hi - lo)``).
+share of the range and the row's height (its strengths' sum, at most 1), so each integral's
+error is at most about ``SMOOTH_TOLERANCE * (hi - lo)`` times that height and a centroid's does
+not grow as the rules fire more weakly.
 The bisector is the root of the running area, inside its mesh interval by the quartic Boole's
 rule integrates; mom, som and lom take the top from the mesh refined by golden section and the
 top's edges by bisection on the set itself, so neither depends on the mesh's spacing.
@@ -196,6 +198,8 @@ def evaluate(S, t: ExactTables, out):
     elif method == "bisector":
         value = pieces_bisector(ROWS, a, h, f0, f1, area, total)
     else:
+        at = _aggregate(S, t.shapes, t.implication, t.aggregation, np.concatenate([a[:, :1], b], axis=1))
+        f0, f1 = ends_on_the_set(ROWS, a, b, f0, f1, at)
         value = pieces_max_set(ROWS, a, b, f0, f1, method)
         fired = np.maximum(f0, f1).max(axis=1) > 0
     out[...] = np.where(fired, value, t.no_fire)
@@ -264,9 +268,29 @@ def pieces_bisector(xp, a, h, f0, f1, area, total):
     return a0 + xp.where(xp.isfinite(tt), xp.minimum(xp.maximum(tt, 0.0), hh), 0.0)
 
 
+LINE_ROUNDING = 16 * np.finfo(float).eps
+"""How far a piece's line may miss the set at its ends, per unit of slope and of |y|: the Gauss
+points, the ends and a clip point inside the piece are each rounded to y's precision."""
+
+
+def ends_on_the_set(xp, a, b, f0, f1, at):
+    """The pieces' end values that ``pieces_max_set`` reads: the set itself at a breakpoint
+    (``at`` [B, K + 1], evaluated there) where the piece's line meets it within the line's
+    rounding, the line's value (the piece's one-sided limit) where the set jumps. The line through
+    a steep piece's Gauss points misses its ends by its slope times y's rounding (a rise of 1 over
+    1e-5 near y = 2: 4e-11), more than the 1e-12 below the top that the top set allows: reaching
+    past a clip level, it was the top, and the plateau beside it fell out of the top set."""
+    g0, g1 = at[:, :-1], at[:, 1:]
+    h = b - a
+    slack = LINE_ROUNDING * xp.maximum(xp.abs(a), xp.abs(b)) * xp.abs(f1 - f0) / xp.safe(h)
+    return xp.where(xp.abs(f0 - g0) <= slack, g0, f0), xp.where(xp.abs(f1 - g1) <= slack, g1, f1)
+
+
 def pieces_max_set(xp, a, b, f0, f1, method):
-    """mom / som / lom of where the linear pieces are at their top, as ``reference`` defines it:
-    within 1e-12 of it, each piece's part at or above that level by its ends and its crossing."""
+    """mom / som / lom of where the linear pieces are at their top, as the tests' oracle
+    (``tests/reference_evaluator.py``) defines it:
+    within 1e-12 of it, each piece's part at or above that level by its ends and its crossing.
+    ``f0``, ``f1``: the pieces' values at their ends (``ends_on_the_set``)."""
     top = xp.rowmax(xp.maximum(f0, f1))
     level = top - 1e-12 * xp.maximum(top, 1.0)
     in0, in1 = f0 >= level, f1 >= level
@@ -313,6 +337,11 @@ def adaptive(S, t: ExactTables):
     area = np.zeros(B)
     moment = np.zeros(B)
     mesh_f, done_a, done_b = [], [], []
+    # each row's error relative to its set's height (at most its strengths' sum), so a rule fired
+    # at 1e-9 gets its centroid as accurately as one fired at 1; capped at 1: no row is refined
+    # less than an error absolute to the range asks
+    height = np.minimum(S.sum(axis=0), 1.0)
+    height = np.where(height > 0, height, 1.0)[:, None]
     for depth in range(MAX_DEPTH + 1):
         m = (a + b) / 2
         pts = np.concatenate([a, (a + m) / 2, m, (m + b) / 2, b])
@@ -325,7 +354,7 @@ def adaptive(S, t: ExactTables):
         ya, ylm, ym, yrm, yb = a - c, (a + m) / 2 - c, m - c, (m + b) / 2 - c, b - c
         coarse_m = h / 6 * (ya * fa + 4 * ym * fm + yb * fb)
         fine_m = h / 12 * (ya * fa + 4 * ylm * flm + 2 * ym * fm + 4 * yrm * frm + yb * fb)
-        err = np.maximum(np.abs(fine - coarse), np.abs(fine_m - coarse_m)).max(axis=0) / 15
+        err = (np.maximum(np.abs(fine - coarse), np.abs(fine_m - coarse_m)) / height).max(axis=0) / 15
         ok = (err <= SMOOTH_TOLERANCE * h) | (depth == MAX_DEPTH)
         area += (fine[:, ok] + (fine[:, ok] - coarse[:, ok]) / 15).sum(axis=1)
         moment += (fine_m[:, ok] + (fine_m[:, ok] - coarse_m[:, ok]) / 15).sum(axis=1)
@@ -398,7 +427,7 @@ def mesh_bisector(a, h, f):
 
 
 def mesh_max_set(S, t: ExactTables, a, h, f):
-    """mom, som or lom of where the set is at its top, as ``reference`` defines it: the top
+    """mom, som or lom of where the set is at its top, as the tests' oracle defines it: the top
     (the best mesh point, refined by golden section between its neighbours), the level 1e-12
     below it, and the edges of each run of points at that level found by bisection, so plateaus
     count by their length and their edges are exact, whatever the mesh spacing. Returns
