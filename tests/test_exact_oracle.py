@@ -14,6 +14,7 @@ from rulebook_strategies import SAMPLE_SIZE, compiled, sample, with_operators
 from spec_paper import paper_rulebook
 from test_compiler_semantics import _points
 
+import fuzzyc
 from fuzzyc.membership import LinearZ, Points, Sigmoid, Trapezoid, Triangle
 from fuzzyc.model import FuzzyOutput, Input, Rulebook, Term
 from fuzzyc.rules import Consequent, Is, Not, Rule
@@ -82,6 +83,9 @@ def test_maxima_of_a_steep_rise_known_by_hand(implication, method, want):
     got = [reference.evaluate(rb, {"x": s}, "exact")["y"] for s in STRENGTHS]
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-10)
     np.testing.assert_allclose(compiled(rb, defuzz="exact")(STRENGTHS[:, None]), want, rtol=0, atol=1e-10)
+    torch = pytest.importorskip("torch", reason="the torch backend is optional")
+    kernel = fuzzyc.compile(rb, defuzz="exact", backend="torch", dtype=torch.float64)
+    np.testing.assert_allclose(kernel(torch.tensor(STRENGTHS[:, None])).detach().numpy(), want, rtol=0, atol=1e-10)
 
 
 def _sigmoid_bisector_by_hand(w, a=60.0, c=0.8, lo=0.0, hi=1.0):

@@ -208,7 +208,7 @@ def evaluate(S, t: ExactTables, out):
 
 class NumpyRows(mfn.NumpyOps):
     """Row-wise operations on [B, K] arrays, for the defuzzifiers written once over ``xp``
-    (torch: ``torch_backend.TorchRows``)."""
+    (torch: ``interpret_torch.TorchRows``)."""
 
     sqrt = staticmethod(np.sqrt)
     isfinite = staticmethod(np.isfinite)

@@ -507,6 +507,8 @@ class TorchKernel:
             return torch.where(
                 total > 0, exact_per_row.pieces_bisector(self._ops, a, h, e0, e1, pieces, total), no_fire
             )
+        at = self._aggregate(S, self._unit_mu(groups, P))  # the set at the breakpoints
+        e0, e1 = exact_per_row.ends_on_the_set(self._ops, a, b, e0, e1, at)
         fired = torch.maximum(e0, e1).amax(dim=1) > 0
         return torch.where(fired, exact_per_row.pieces_max_set(self._ops, a, b, e0, e1, method), no_fire)
 
