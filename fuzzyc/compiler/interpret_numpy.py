@@ -471,35 +471,42 @@ class Interpreter:
         self.integrate(o, strength[units], OUT[o])
 
     def _expression(self, o, data, X, OUT, strength, ws, kit):
-        first, program = data
-        values = []
-        for op, a, b, c, number in program:
-            if op == "number":
-                v = number
-            elif op == "input":
-                v = X[a]
-            elif op == "output":
-                v = OUT[a]
-            else:
-                a, b, c = (values[i - first] if i >= 0 else None for i in (a, b, c))
-                v = _EXPRESSION_OPS[op](a, b, c)
-            values.append(v)
-        OUT[o] = values[-1]
+        OUT[o] = run_expression(data, X, OUT, NUMPY, float)
+
+
+def run_expression(data, X, OUT, xp, number):
+    """An expression output's instructions (``lowered``'s ``expr_op``, ``expr_arg``,
+    ``expr_value``) over the array namespace ``xp``: numpy's here and in the standalone module,
+    the torch backend's there, whose ``number`` makes a tensor of a constant."""
+    first, program = data
+    values = []
+    for op, a, b, c, value in program:
+        if op == "number":
+            v = number(value)
+        elif op == "input":
+            v = X[a]
+        elif op == "output":
+            v = OUT[a]
+        else:
+            a, b, c = (values[i - first] if i >= 0 else None for i in (a, b, c))
+            v = _EXPRESSION_OPS[op](xp, a, b, c)
+        values.append(v)
+    return values[-1]
 
 
 _EXPRESSION_OPS = {
-    "negate": lambda a, b, c: -a,
-    "+": lambda a, b, c: a + b,
-    "-": lambda a, b, c: a - b,
-    "*": lambda a, b, c: a * b,
-    "/": lambda a, b, c: a / b,
-    "^": lambda a, b, c: a**b,
-    "abs": lambda a, b, c: np.abs(a),
-    "sqrt": lambda a, b, c: np.sqrt(a),
-    "exp": lambda a, b, c: np.exp(a),
-    "log": lambda a, b, c: np.log(a),
-    "tanh": lambda a, b, c: np.tanh(a),
-    "min": lambda a, b, c: np.minimum(a, b),
-    "max": lambda a, b, c: np.maximum(a, b),
-    "clip": lambda a, b, c: np.minimum(np.maximum(a, b), c),
+    "negate": lambda xp, a, b, c: -a,
+    "+": lambda xp, a, b, c: a + b,
+    "-": lambda xp, a, b, c: a - b,
+    "*": lambda xp, a, b, c: a * b,
+    "/": lambda xp, a, b, c: a / b,
+    "^": lambda xp, a, b, c: a**b,
+    "abs": lambda xp, a, b, c: xp.abs(a),
+    "sqrt": lambda xp, a, b, c: xp.sqrt(a),
+    "exp": lambda xp, a, b, c: xp.exp(a),
+    "log": lambda xp, a, b, c: xp.log(a),
+    "tanh": lambda xp, a, b, c: xp.tanh(a),
+    "min": lambda xp, a, b, c: xp.minimum(a, b),
+    "max": lambda xp, a, b, c: xp.maximum(a, b),
+    "clip": lambda xp, a, b, c: xp.minimum(xp.maximum(a, b), c),
 }

@@ -28,6 +28,7 @@ from fuzzyc.compiler import exact_per_row, lowered, torch_exact_per_row
 from fuzzyc.compiler import membership_array as mfa
 from fuzzyc.compiler.defuzzify import MATLAB_DEFUZZIFIERS
 from fuzzyc.compiler.input_policy import InputPolicies
+from fuzzyc.compiler.interpret_numpy import run_expression
 from fuzzyc.compiler.kernel import KernelInput, KernelOutput
 from fuzzyc.compiler.lowered import DEFUZZIFIERS, EXPR_OPS, NODE_OPS, OUTPUT_KINDS, SHAPES
 from fuzzyc.compiler.plan import Plan
@@ -69,6 +70,8 @@ class TorchOps:
 
     exp = staticmethod(torch.exp)
     abs = staticmethod(torch.abs)
+    # for expression outputs
+    sqrt, log, tanh = staticmethod(torch.sqrt), staticmethod(torch.log), staticmethod(torch.tanh)
     logistic = staticmethod(torch.sigmoid)  # its backward stays finite where exp overflows
 
     safe = staticmethod(_safe)
@@ -405,20 +408,8 @@ class TorchKernel:
         return torch.where(den != 0, value, self._no_fire(o, X.shape[1]))
 
     def _expression(self, o, data, X, S, OUT):
-        first, program = data
-        values = []
-        for op, a, b, c, number in program:
-            if op == "number":
-                v = torch.tensor(number, dtype=torch.float64)
-            elif op == "input":
-                v = X[a]
-            elif op == "output":
-                v = OUT[a]
-            else:
-                a, b, c = (values[i - first] if i >= 0 else None for i in (a, b, c))
-                v = _EXPRESSION_OPS[op](a, b, c)
-            values.append(v)
-        return values[-1] + torch.zeros(X.shape[1], dtype=self.dtype)
+        value = run_expression(data, X, OUT, self._ops, lambda v: torch.tensor(v, dtype=torch.float64))
+        return value + torch.zeros(X.shape[1], dtype=self.dtype)
 
     def _exact(self, o, data, X, S, OUT):
         units, groups, shapes, keys = data
@@ -540,17 +531,3 @@ class TorchKernel:
             moment = (mu * (boole[:, None] * h[None, :] * (pts - c))).sum(dim=(1, 2))
             return _centre(moment, area, no_fire, c)
         return torch.where(area > 0, torch_exact_per_row.mesh_bisector(mesh, mu, h, pieces, area), no_fire)
-
-
-_EXPRESSION_OPS = {
-    "negate": lambda a, b, c: -a,
-    "+": lambda a, b, c: a + b,
-    "-": lambda a, b, c: a - b,
-    "*": lambda a, b, c: a * b,
-    "/": lambda a, b, c: a / b,
-    "^": lambda a, b, c: a**b,
-    **{f: (lambda g: lambda a, b, c: g(a))(getattr(torch, f)) for f in ("abs", "sqrt", "exp", "log", "tanh")},
-    "min": lambda a, b, c: torch.minimum(a, b),
-    "max": lambda a, b, c: torch.maximum(a, b),
-    "clip": lambda a, b, c: torch.minimum(torch.maximum(a, b), c),
-}

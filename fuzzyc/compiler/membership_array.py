@@ -28,6 +28,8 @@ class NumpyOps:
     maximum = staticmethod(np.maximum)
     exp = staticmethod(np.exp)
     abs = staticmethod(np.abs)
+    # for expression outputs
+    sqrt, log, tanh = staticmethod(np.sqrt), staticmethod(np.log), staticmethod(np.tanh)
 
     @staticmethod
     def safe(d):
