@@ -169,6 +169,22 @@ def test_expect_checks_that_fail_to_run_still_let_the_diagnostics_through(client
     assert "expect bug" in caplog.text
 
 
+def test_expect_checks_run_once_per_text(client, monkeypatch):
+    import fuzzyc
+
+    calls = []
+    check = fuzzyc.check_expectations
+    monkeypatch.setattr(fuzzyc, "check_expectations", lambda rb: calls.append(1) or check(rb))
+    edited = PAPER + "\n# an edit\n"
+    first = client.post("/api/analyze", {"text": edited})[2]["expectations"]
+    client.post("/api/analyze", {"text": edited + "x"})  # a typo: errors, no expect checks
+    assert client.post("/api/analyze", {"text": edited})[2]["expectations"] == first  # deleted again
+    assert len(calls) == 1 and len(first) == PAPER.count("\nexpect ")
+    # the shipped rulebook validates, so every one of its expectations holds, at its own line
+    lines = PAPER.splitlines()
+    assert all(e["passed"] and lines[e["line"] - 1].startswith("expect ") for e in first), first
+
+
 def test_save_writes_only_its_file_and_refuses_a_changed_one(client, file, tmp_path):
     digest = client.get("/api/file")[2]["digest"]
     other = tmp_path / "other.fz"

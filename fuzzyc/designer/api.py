@@ -79,10 +79,13 @@ def expectations_json(rulebook) -> list[dict] | None:
             item = dict(result)
         else:
             item = {"message": str(getattr(result, "message", result))}
-        span = getattr(result, "span", None)
+        span = getattr(result, "span", None) or getattr(getattr(result, "expectation", None), "span", None)
         if span is not None and "line" not in item:
             item.update(line=span.line, column=span.column)
-        item.setdefault("passed", bool(getattr(result, "passed", getattr(result, "ok", False))))
+        # fuzzyc's ExpectationResult says ``holds``: read as ``passed`` or ``ok`` alone, every
+        # expectation the page listed was a FAIL
+        passed = getattr(result, "holds", getattr(result, "passed", getattr(result, "ok", False)))
+        item.setdefault("passed", bool(passed))
         item.setdefault("message", str(result))
         results.append({k: v for k, v in item.items() if isinstance(v, (str, int, float, bool, type(None)))})
     return results

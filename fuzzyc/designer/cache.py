@@ -10,7 +10,7 @@ import threading
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
-from fuzzyc.designer.api import DEFUZZ_MODES, RequestError, digest, read
+from fuzzyc.designer.api import DEFUZZ_MODES, RequestError, digest, expectations_json, read
 
 
 @dataclass
@@ -19,6 +19,8 @@ class Entry:
     diagnostics: list
     kernels: dict = field(default_factory=dict)
     _rules: list | None = None
+    _expectations: list | None = None
+    _expected: bool = False
 
     @property
     def rules(self) -> list:
@@ -26,6 +28,15 @@ class Entry:
         if self._rules is None:
             self._rules = self.rulebook.expanded_rules()
         return self._rules
+
+    @property
+    def expectations(self) -> list | None:
+        """``api.expectations_json``, evaluated once per text: each monotonicity or bounds claim
+        is a dense grid (about 0.1 s for the paper rulebook), and typing a character and deleting
+        it again returns to a text already checked."""
+        if not self._expected:
+            self._expectations, self._expected = expectations_json(self.rulebook), True
+        return self._expectations
 
     @property
     def ok(self) -> bool:

@@ -197,7 +197,7 @@ def create_app(opened: files.Opened, guard: Guard) -> Starlette:
             result["tables"] = api.tables(entry.rulebook)
         if entry.ok:
             try:
-                result["expectations"] = api.expectations_json(entry.rulebook)
+                result["expectations"] = entry.expectations
             except Exception:
                 # the diagnostics must still reach the page when the expect checks themselves fail
                 log.exception("designer: the expect checks failed")
