@@ -250,13 +250,14 @@ def markdown(
             f"| {t['rulebook']} seed {t['seed']} | {t['episodes']} | {t['steps']} | "
             f"{_num(t['average_reward'], '{:.2f}')} | {_num(t.get('wall_time_s'), '{:.0f}')} |"
         )
-    lines += ["", f"Experiment wall time: {wall_s:.0f} s."]
+    wall = f"Experiment wall time: {wall_s:.0f} s."
     if work:
         total = sum(work.values())
-        lines[-1] = (
+        wall = (
             f"Experiment wall time: {wall_s:.0f} s in this process. Its work, as each run recorded it (over "
             f"every resume, on however many workers): {work['training_s']:.0f} s of training, "
             f"{work['evaluations_s']:.0f} s of evaluations and {work['drivers_s']:.0f} s of reference drivers, "
             f"{total:.0f} s in all ({total / 3600:.1f} h)."
         )
+    lines += ["", wall]
     return "\n".join(lines) + "\n"

@@ -6,6 +6,7 @@ state; a slider drag then costs one dictionary look-up and one kernel call, not 
 
 from __future__ import annotations
 
+import functools
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass, field
@@ -19,8 +20,6 @@ class Entry:
     diagnostics: list
     kernels: dict = field(default_factory=dict)
     _rules: list | None = None
-    _expectations: list | None = None
-    _expected: bool = False
 
     @property
     def rules(self) -> list:
@@ -29,14 +28,12 @@ class Entry:
             self._rules = self.rulebook.expanded_rules()
         return self._rules
 
-    @property
+    @functools.cached_property
     def expectations(self) -> list | None:
         """``api.expectations_json``, evaluated once per text: each monotonicity or bounds claim
         is a dense grid (about 0.1 s for the paper rulebook), and typing a character and deleting
         it again returns to a text already checked."""
-        if not self._expected:
-            self._expectations, self._expected = expectations_json(self.rulebook), True
-        return self._expectations
+        return expectations_json(self.rulebook)
 
     @property
     def ok(self) -> bool:
