@@ -11,8 +11,9 @@ networks) is timed separately with a one-step run and subtracted; SB3 is timed a
 Table 2, Pendulum-v1 (400-300 networks, batch 256, learning starts 1000, Gaussian noise 0.1,
 lr 1e-3, tau 0.005, gamma 0.99): env-steps/s and the final return of the deterministic policy
 (10 episodes, the same start seeds for both), plus the floor: a 256x400 @ 400x300 float32 matmul
-timed in the same run gives this core's GFLOP/s; the layer shapes give the FLOPs of one update
-(every forward and backward matrix product of the critic step, the actor step and the targets),
+timed in the same run (the better of torch's BLAS and numpy's) gives this core's GFLOP/s; the
+layer shapes give the FLOPs of one update (every forward and backward matrix product of the
+critic step, the actor step and the targets),
 so floor steps/s = GFLOP/s / GFLOP per update; each agent is reported as a percentage of it. The
 shaped floor times each of those products alone at its own shape (the thin ones and the transposed
 reads of the weight gradients run below the square matmul's rate), summed: no implementation of
@@ -287,16 +288,19 @@ def mean_return(policy) -> float:
 
 # --- the floor -------------------------------------------------------------------------------------
 def matmul_gflops() -> float:
-    a, b = torch.randn(256, 400), torch.randn(400, 300)
-    for _ in range(20):
-        a @ b
-    best = float("inf")
-    for _ in range(7):
-        start = time.process_time()
-        for _ in range(50):
-            a @ b
-        best = min(best, (time.process_time() - start) / 50)
-    return 2 * 256 * 400 * 300 / best / 1e9
+    """This core's float32 GFLOP/s on a 256x400 @ 400x300 product: the better of torch's BLAS and numpy's."""
+    return 2 * 256 * 400 * 300 / _product_seconds(256, 400, 300, False) / 1e9
+
+
+def _product_seconds(m: int, k: int, n: int, transposed: bool) -> float:
+    """CPU seconds of one float32 ``[m, k] @ [k, n]`` (the left factor a transposed view if asked),
+    the best of torch's BLAS (MKL in its wheels) and numpy's (OpenBLAS, which the numba update
+    calls): a floor holds only if no library on the machine beats it."""
+    a = torch.randn(k, m).t() if transposed else torch.randn(m, k)
+    b = torch.randn(k, n)
+    out = torch.empty(m, n)
+    a_np, b_np, out_np = a.numpy(), b.numpy(), out.numpy()
+    return min(_best(lambda: torch.mm(a, b, out=out)), _best(lambda: np.dot(a_np, b_np, out_np)))
 
 
 def update_gflop(obs: int, act: int, hidden: list[int], batch: int) -> float:
@@ -323,15 +327,10 @@ def update_products(obs: int, act: int, hidden: list[int], batch: int) -> list[t
 
 
 def products_seconds(products: list[tuple[int, int, int, bool]]) -> float:
-    """CPU seconds of those products alone, each timed at its own shape (best of 7 rounds): the
+    """CPU seconds of those products alone, each timed at its own shape (``_product_seconds``): the
     floor that counts what a FLOP count does not, the thin products (k or n of 1 to 4) and the
     transposed reads, but no elementwise op, no optimiser step and no call overhead."""
-    total = 0.0
-    for m, k, n, transposed in products:
-        a = torch.randn(k, m).t() if transposed else torch.randn(m, k)
-        b = torch.randn(k, n)
-        total += _best(lambda a=a, b=b: a @ b)
-    return total
+    return sum(_product_seconds(*product) for product in products)
 
 
 def _best(f, rounds: int = 7, reps: int = 30) -> float:
@@ -442,6 +441,10 @@ def main() -> None:
         f"fused Adam, the soft update and one env step, {1e3 / step_floor:.1f} ms: at most {step_floor:.0f} "
         f"training steps/s (the step floor)"
     )
+    if "numba" in updates:
+        from agents.population.gemm_numba import SOURCE
+
+        print(f"the numba update's products: {SOURCE}")
     learning = {  # steps/s once updates run: the warm-up's seconds taken off
         name: [(pendulum_steps - WARMUP) / max(wall - warm[name], 1e-9) for wall, _ in results]
         for name, results in runs.items()

@@ -21,10 +21,10 @@ from __future__ import annotations
 
 import numba
 import numpy as np
-import scipy.linalg.cython_blas  # noqa: F401  (the BLAS numba's np.dot calls; its absence fails here, not mid-compile)
 import torch
 from threadpoolctl import ThreadpoolController
 
+from agents.population.gemm_numba import gemm
 from agents.population.layout import Layout
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -68,7 +68,7 @@ def critic_tables(style: str, layout: Layout, obs_dim: int, act_dim: int):
     return layers, np.array(inject, dtype=np.int64)
 
 
-# --- products (numpy's dot: BLAS through scipy) -----------------------------------------------------
+# --- products (gemm: C BLAS, transposes as flags) --------------------------------------------------
 
 
 @_jit
@@ -85,9 +85,10 @@ def _forward(row, layers, x, inject, a, tanh_out):
     last = layers.shape[0] - 1
     for i in range(layers.shape[0]):
         w_off, b_off, n_in, n_out = layers[i, 0], layers[i, 1], layers[i, 2], layers[i, 3]
-        z = np.dot(h, _weight(row, w_off, n_in, n_out))
+        z = np.empty((h.shape[0], n_out), dtype=h.dtype)
+        gemm(h, _weight(row, w_off, n_in, n_out), z, False, False, 0)
         if i == inject[0]:
-            z += np.dot(a, _weight(row, inject[1], inject[3], n_out))
+            gemm(a, _weight(row, inject[1], inject[3], n_out), z, False, False, 1)
         bias = row[b_off : b_off + n_out]
         extra = row[inject[2] : inject[2] + n_out] if (i == inject[0] and inject[2] >= 0) else bias[:0]
         batch = z.shape[0]
@@ -118,11 +119,11 @@ def _bias_grad(grad, offset, delta):
 
 @_jit
 def _relu_back(delta, h):
-    """d loss / d z from d loss / d relu(z), where h = relu(z) (as torch's threshold_backward)."""
+    """d loss / d z from d loss / d relu(z), where h = relu(z) (as torch's threshold_backward).
+    A select, not a conditional store: the compiler vectorises it (10x faster at 256 x 400)."""
     for r in range(delta.shape[0]):
         for c in range(delta.shape[1]):
-            if not h[r, c] > 0:
-                delta[r, c] = 0
+            delta[r, c] = delta[r, c] if h[r, c] > 0 else 0
 
 
 @_jit
@@ -133,15 +134,17 @@ def _backward(row, grad, layers, cache, inject, a, delta, need_grads, stop):
     for i in range(layers.shape[0] - 1, stop - 1, -1):
         w_off, b_off, n_in, n_out = layers[i, 0], layers[i, 1], layers[i, 2], layers[i, 3]
         if need_grads:
-            np.dot(cache[i].T, delta, _weight(grad, w_off, n_in, n_out))
+            gemm(cache[i], delta, _weight(grad, w_off, n_in, n_out), True, False, 0)
             _bias_grad(grad, b_off, delta)
             if i == inject[0]:
-                np.dot(a.T, delta, _weight(grad, inject[1], inject[3], n_out))
+                gemm(a, delta, _weight(grad, inject[1], inject[3], n_out), True, False, 0)
                 if inject[2] >= 0:
                     _bias_grad(grad, inject[2], delta)
         if i > stop:
-            delta = np.dot(delta, _weight(row, w_off, n_in, n_out).T)
-            _relu_back(delta, cache[i])
+            below = np.empty((delta.shape[0], n_in), dtype=delta.dtype)
+            gemm(delta, _weight(row, w_off, n_in, n_out), below, False, True, 0)
+            _relu_back(below, cache[i])
+            delta = below
     return delta
 
 
@@ -234,7 +237,8 @@ def update(
         cache = _forward(critic, critic_layers, s, inject, mu, False)
         d_q = np.full_like(q, hyper[k, ACTOR_SCALE])
         delta = _backward(critic, grad, critic_layers, cache, inject, mu, d_q, False, inject[0])
-        d_mu = np.dot(delta, _weight(critic, inject[1], inject[3], delta.shape[1]).T)
+        d_mu = np.empty((batch, inject[3]), dtype=delta.dtype)
+        gemm(delta, _weight(critic, inject[1], inject[3], delta.shape[1]), d_mu, False, True, 0)
         for r in range(batch):
             for c in range(d_mu.shape[1]):
                 d_mu[r, c] *= one - mu[r, c] * mu[r, c]  # tanh's derivative
@@ -247,7 +251,8 @@ def update(
                 actor_layers[last, 2],
                 actor_layers[last, 3],
             )
-            z = np.dot(actor_cache[last], _weight(actor, w_off, n_in, n_out))
+            z = np.empty((batch, n_out), dtype=d_mu.dtype)
+            gemm(actor_cache[last], _weight(actor, w_off, n_in, n_out), z, False, False, 0)
             for r in range(batch):
                 for c in range(n_out):
                     d_mu[r, c] += z_scale * (z[r, c] + actor[b_off + c])
