@@ -84,14 +84,22 @@ FALLBACKS = {"gemm": _gemm_fallback, "gemv": _gemv_fallback}
 
 
 def _numpy_cblas() -> tuple[dict[str, int], str] | None:
-    """Addresses of ``scipy_cblas_?gem?64_`` in the BLAS numpy loaded (numpy's own wheels), and a name for it."""
+    """Addresses of the 64-bit-integer ``cblas_?gem?`` in a loaded OpenBLAS, and a name for it: numpy's
+    own wheels ship one (``scipy_cblas_?gem?64_`` from numpy 2, ``cblas_?gem?64_`` before)."""
     for lib in ThreadpoolController().lib_controllers:
         if lib.user_api != "blas":
             continue
         try:
             handle = ctypes.CDLL(lib.filepath)
-            found = {r: getattr(handle, f"scipy_cblas_{r}64_") for r in SIGNATURES}
-        except (OSError, AttributeError):
+        except OSError:
+            continue
+        for prefix in ("scipy_cblas_", "cblas_"):
+            try:
+                found = {r: getattr(handle, f"{prefix}{r}64_") for r in SIGNATURES}
+                break
+            except AttributeError:
+                found = None
+        if found is None:
             continue
         addresses = {r: ctypes.cast(f, ctypes.c_void_p).value for r, f in found.items()}
         return addresses, f"{lib.internal_api} {lib.version} (cblas, {lib.filepath.rsplit('/', 1)[-1]})"
