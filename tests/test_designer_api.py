@@ -202,19 +202,19 @@ def test_open_file_refuses_what_is_not_a_rulebook(tmp_path):
     assert opened is None and "no such file" in problems[0].message
 
 
-def test_expectations_are_none_until_fuzzyc_has_them(monkeypatch):
-    rulebook = fuzzyc.loads(PAPER)
-    monkeypatch.delattr(fuzzyc, "check_expectations", raising=False)
-    assert api.expectations_json(rulebook) is None
-
-    class Result:
-        passed = False
-        message = "reward at d=0 should be below 0.1"
-        span = rulebook.inputs[0].span
-
-    monkeypatch.setattr(fuzzyc, "check_expectations", lambda rb: [Result()], raising=False)
-    (item,) = api.expectations_json(rulebook)
-    assert item["passed"] is False and item["message"] == Result.message and item["line"] == Result.span.line
+def test_expectations_carry_holds_message_line_and_counterexample():
+    held = api.expectations_json(fuzzyc.loads(PAPER))
+    assert held and all(item["passed"] for item in held)
+    assert all("counterexample" not in item for item in held)
+    line = next(i for i, text in enumerate(PAPER.splitlines(), 1) if text.startswith("expect"))
+    assert held[0]["line"] == line and held[0]["column"] == 1
+    failing = PAPER + "\nexpect reward in [0, 0.1]\n"
+    (item,) = [i for i in api.expectations_json(fuzzyc.loads(failing)) if not i["passed"]]
+    assert item["line"] == len(failing.splitlines()) and "0.1" in item["message"]
+    (point,) = item["counterexample"][:1]
+    kernel = fuzzyc.compile(fuzzyc.loads(PAPER))
+    assert point["outputs"]["reward"] == pytest.approx(float(kernel(**point["inputs"])), abs=1e-12)
+    assert point["outputs"]["reward"] > 0.1
 
 
 def test_cache_compiles_once_per_text_and_refuses_text_with_errors():

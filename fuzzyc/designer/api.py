@@ -61,33 +61,21 @@ def diagnostics_json(diagnostics: list[Diagnostic]) -> list[dict]:
     return out
 
 
-def expectations_json(rulebook) -> list[dict] | None:
-    """Results of the rulebook's ``expect`` statements, where fuzzyc has them (None: not available)."""
+def expectations_json(rulebook) -> list[dict]:
+    """Each ``expect`` statement of a rulebook without errors, as the page lists it: whether it
+    holds (``passed``), fuzzyc's message, its line and column, and where it fails, the points that
+    show it (``counterexample``: inputs and outputs, as ``--format json`` gives them)."""
     import fuzzyc
 
-    check_expectations = getattr(fuzzyc, "check_expectations", None)
-    if check_expectations is None or rulebook is None:
-        return None
     results = []
-    for result in check_expectations(rulebook):
-        if isinstance(result, Diagnostic):
-            item = diagnostics_json([result])[0]
-            item["passed"] = False
-        elif hasattr(result, "to_json"):
-            item = dict(result.to_json())
-        elif isinstance(result, dict):
-            item = dict(result)
-        else:
-            item = {"message": str(getattr(result, "message", result))}
-        span = getattr(result, "span", None) or getattr(getattr(result, "expectation", None), "span", None)
-        if span is not None and "line" not in item:
+    for result in fuzzyc.check_expectations(rulebook):
+        span = result.expectation.span
+        item = {"passed": bool(result.holds), "message": result.message}
+        if span is not None:
             item.update(line=span.line, column=span.column)
-        # fuzzyc's ExpectationResult says ``holds``: read as ``passed`` or ``ok`` alone, every
-        # expectation the page listed was a FAIL
-        passed = getattr(result, "holds", getattr(result, "passed", getattr(result, "ok", False)))
-        item.setdefault("passed", bool(passed))
-        item.setdefault("message", str(result))
-        results.append({k: v for k, v in item.items() if isinstance(v, (str, int, float, bool, type(None)))})
+        if result.counterexample:
+            item["counterexample"] = [point.to_json() for point in result.counterexample]
+        results.append(item)
     return results
 
 

@@ -29,7 +29,7 @@ class Entry:
         return self._rules
 
     @functools.cached_property
-    def expectations(self) -> list | None:
+    def expectations(self) -> list:
         """``api.expectations_json``, evaluated once per text: each monotonicity or bounds claim
         is a dense grid (about 0.1 s for the paper rulebook), and typing a character and deleting
         it again returns to a text already checked."""
