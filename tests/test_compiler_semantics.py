@@ -13,7 +13,7 @@ from rulebook_strategies import SAMPLE_SIZE, compiled, sample, with_operators
 from spec_paper import paper_rulebook
 
 import fuzzyc
-from fuzzyc.compiler import InputError, kernel
+from fuzzyc.compiler import InputError, interpret_numpy
 from fuzzyc.compiler import membership_array as mfn
 from fuzzyc.expression import Binary, Name, Number
 from fuzzyc.membership import (
@@ -136,7 +136,7 @@ def test_interpreter_across_chunks_equals_small_batches(i, mode):
         rb = with_operators(rb, aggregation="max")
     k = compiled(rb, defuzz=mode, jit=False)  # the numpy interpreter, not the fused loop
     P = _points(rb, 20, i)
-    X = np.repeat(P, -(-(kernel.CHUNK + 40) // len(P)), axis=0)[: kernel.CHUNK + 40]
+    X = np.repeat(P, -(-(interpret_numpy.CHUNK + 40) // len(P)), axis=0)[: interpret_numpy.CHUNK + 40]
     large = k(X)
     small = np.concatenate([k(X[j : j + 61]) for j in range(0, len(X), 61)])
     np.testing.assert_allclose(large, small, rtol=1e-12, atol=1e-12)

@@ -40,6 +40,9 @@ def _rows(index):
     return index
 
 
+CHUNK = 2048
+"""Rows per call of the interpreter: large enough that numpy's per-call overhead is small
+against the arithmetic, small enough that the scratch buffers stay a few megabytes."""
 SMALL = 384
 MAX_CHAINS = 256  # AND chains per antecedent in the small-batch form
 MAX_CHAIN_CELLS = 1 << 14  # [atom, chain, unit] cells of that form, past which the DAG runs
@@ -72,6 +75,39 @@ def _chains(t, A, or_max):
         return None
 
 
+def bind(names, args, signals):
+    """A call's inputs as an [n_inputs, B] float array (a view where possible) and the result's
+    shape: one array X [B, n_inputs] (or one row [n_inputs]) in ``names`` order, or arrays by
+    name (scalars or 1-D, broadcast together)."""
+    n = len(names)
+    if args and signals:
+        raise TypeError("pass either one array X of shape [B, n_inputs] or keyword arrays, not both")
+    if len(args) > 1:
+        raise TypeError(f"expected one positional array X of shape [B, {n}], got {len(args)} arguments")
+    if args:
+        X = np.asarray(args[0], dtype=float)
+        if X.ndim == 1 and X.shape[0] == n:
+            X = X.reshape(1, n)
+        if X.ndim != 2 or X.shape[1] != n:
+            raise ValueError(f"X must have shape [B, {n}] (inputs: {', '.join(names)}), got {X.shape}")
+        return X.T, (X.shape[0],)
+    missing = [name for name in names if name not in signals]
+    extra = sorted(set(signals) - set(names))
+    if missing or extra:
+        parts = (["missing " + ", ".join(missing)] if missing else []) + (
+            ["unknown " + ", ".join(extra)] if extra else []
+        )
+        raise TypeError(f"kernel inputs are {', '.join(names)}: " + "; ".join(parts))
+    arrays = [np.asarray(signals[name], dtype=float) for name in names]
+    shape = np.broadcast_shapes(*(a.shape for a in arrays))
+    if len(shape) > 1:
+        raise ValueError(f"keyword inputs must be scalars or 1-D arrays, got shape {shape}")
+    X = np.empty((n, shape[0] if shape else 1))
+    for k, a in enumerate(arrays):
+        X[k] = a
+    return X, shape
+
+
 def _gather(W, rows, ws, name):
     """``W[rows]``: a view for a slice, else gathered into the scratch buffer ``name`` (no
     allocation; mode "clip" because "raise" copies through a buffer of its own)."""
@@ -88,15 +124,19 @@ def _probor_into(acc, other):
 
 
 class Interpreter:
-    """``Interpreter(tables, integrate)(X, OUT, ws)``: X [n_inputs, B] after the input policies,
-    OUT [n_outputs, B] written, ``ws(name, *shape)`` scratch buffers (a ``Workspace``: fresh
-    megabyte buffers per chunk cost more in page faults than the arithmetic). ``integrate(o, S,
-    out)`` is exact mode's general case (``exact_per_row``) for output ``o`` from its unit
-    strengths S; None where the tables have no such output. Built once per kernel: the
-    constructor turns the tables into the index arrays each call uses."""
+    """``Interpreter(tables, policies, integrate).evaluate(X, ws)`` (or ``.row(values, ws)``):
+    ``policies`` an ``InputPolicies``, ``ws(name, *shape)`` scratch buffers (a ``Workspace``:
+    fresh megabyte buffers per chunk cost more in page faults than the arithmetic).
+    ``integrate(o, S, out)`` is exact mode's general case (``exact_per_row``) for output ``o``
+    from its unit strengths S; None where the tables have no such output. Built once per kernel:
+    the constructor turns the tables into the index arrays each call uses."""
 
-    def __init__(self, t, integrate=None):
-        self.t, self.integrate = t, integrate
+    def __init__(self, t, policies, integrate=None):
+        self.t, self.policies, self.integrate = t, policies, integrate
+        # only far inputs (matlab policy) and shapes past triangles and trapezoids reach inf/0
+        # limits, where numpy would warn about values that stay right; errstate costs 4 us a call
+        curved = {SHAPES[int(s)] for s in t.row_shape} - {"triangle", "trapezoid"}
+        self.errstate = bool(curved) or "matlab" in policies.policies
         codes = [int(c) for c in t.codes]
         self.and_prod, self.or_probor, self.impl_prod, self.aggregation, self.add, self.defuzzifier = codes
         self.n_rows, A, M = len(t.row_input), len(t.atom_row), len(t.node_op)
@@ -275,17 +315,37 @@ class Interpreter:
                 kit[o] = (np.empty((len(grid), B)), H, np.empty((2, B)), None if H is None else tuple(H))
         return kit
 
-    def row(self, xs, ws):
-        """One row of floats (after the input policies) -> a list of floats, one per output:
-        ``self(X, OUT, ws)`` on a one-row X held in the workspace."""
+    def evaluate(self, X, ws):
+        """X [n_inputs, B] as given -> [B] for one output, else [B, n_outputs]: the input
+        policies (raising ``InputError``), then ``CHUNK`` rows a call; the nan policy's rows NaN."""
+        B, n_out = X.shape[1], len(self.t.output_kind)
+        result = np.empty((B, n_out)) if n_out > 1 else np.empty(B)
+        OUT = result.T if n_out > 1 else result.reshape(1, B)
+        Xc, blank = self.policies.apply(NUMPY, X)
+        for start in range(0, B, CHUNK):
+            stop = start + CHUNK
+            self._quiet(Xc[:, start:stop], OUT[:, start:stop], ws, ws.kit(self, min(B - start, CHUNK), self._kit))
+        if blank is not None:
+            OUT[:, blank] = np.nan
+        return result
+
+    def row(self, values, ws):
+        """One row of floats -> a list of floats, one per output, the policies applied on floats
+        (``InputPolicies.row``); None where the array form must answer."""
+        xs = self.policies.row(values)
+        if xs is None:
+            return None
         kit = ws.kit(self, 1, self._kit)
         X, OUT = kit["X"], kit["OUT"]
         X[:, 0] = xs
-        self._evaluate(X, OUT, ws, kit)
+        self._quiet(X, OUT, ws, kit)
         return OUT.ravel().tolist()
 
-    def __call__(self, X, OUT, ws):
-        return self._evaluate(X, OUT, ws, ws.kit(self, X.shape[1], self._kit))
+    def _quiet(self, X, OUT, ws, kit):
+        if not self.errstate:
+            return self._evaluate(X, OUT, ws, kit)
+        with np.errstate(all="ignore"):
+            return self._evaluate(X, OUT, ws, kit)
 
     def _evaluate(self, X, OUT, ws, kit):
         B = X.shape[1]

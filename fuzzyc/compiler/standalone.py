@@ -29,54 +29,31 @@ NOT_CLOSED_FORM = (
 
 FRONT = '''
 
-CHUNK = 2048
 _WORKSPACE = Workspace()  # scratch buffers, reused across calls (not thread-safe: one per thread if needed)
-_INTERPRETER = Interpreter(TABLES)
-_POLICIES = InputPolicies(INPUTS, RANGES, POLICIES)
+_INTERPRETER = Interpreter(TABLES, InputPolicies(INPUTS, RANGES, POLICIES))
 
 
 def evaluate(X):
     """X [B, n_inputs] in INPUTS order -> [B] for one output, else [B, n_outputs]."""
-    X = np.asarray(X, dtype=float)
-    if X.ndim == 1:
-        X = X.reshape(1, -1)
-    if X.ndim != 2 or X.shape[1] != len(INPUTS):
-        raise ValueError(f"X must have shape [B, {len(INPUTS)}] (inputs: {', '.join(INPUTS)})")
-    Xc, blank = _POLICIES.apply(NUMPY, X.T)
-    B = X.shape[0]
-    result = np.empty((B, len(OUTPUTS))) if len(OUTPUTS) > 1 else np.empty(B)
-    OUT = result.T if len(OUTPUTS) > 1 else result.reshape(1, B)
-    with np.errstate(all="ignore"):
-        for start in range(0, B, CHUNK):
-            stop = min(start + CHUNK, B)
-            _INTERPRETER(Xc[:, start:stop], OUT[:, start:stop], _WORKSPACE)
-    if blank is not None:
-        OUT[:, blank] = np.nan
-    return result
+    return _INTERPRETER.evaluate(bind(INPUTS, (X,), {})[0], _WORKSPACE)
 
 
 def evaluate_one(*values):
     """One row of numbers in INPUTS order -> a tuple of floats, one per output."""
     try:
-        xs = _POLICIES.row([float(v) for v in values]) if len(values) == len(INPUTS) else None
+        out = _INTERPRETER.row([float(v) for v in values], _WORKSPACE) if len(values) == len(INPUTS) else None
     except (TypeError, ValueError):
-        xs = None
-    if xs is None:  # NaN, a value its policy refuses, or not a row: the array path says what
+        out = None
+    if out is None:  # NaN, a value its policy refuses, or not a row: the array path says what
         return tuple(float(v) for v in np.reshape(evaluate(np.array([values], dtype=float)), -1))
-    with np.errstate(all="ignore"):
-        return tuple(_INTERPRETER.row(xs, _WORKSPACE))
+    return tuple(out)
 
 
 def evaluate_named(**inputs):
     """Inputs by name (scalars or 1-D arrays)."""
-    missing = [n for n in INPUTS if n not in inputs]
-    extra = sorted(set(inputs) - set(INPUTS))
-    if missing or extra:
-        raise TypeError(f"inputs are {', '.join(INPUTS)}; missing {missing}, unknown {extra}")
-    cols = np.broadcast_arrays(*[np.asarray(inputs[n], dtype=float) for n in INPUTS])
-    scalar = cols[0].ndim == 0
-    out = evaluate(np.column_stack([c.reshape(-1) for c in cols]))
-    return out[0] if scalar else out
+    X, shape = bind(INPUTS, (), inputs)
+    out = _INTERPRETER.evaluate(X, _WORKSPACE)
+    return out[0] if shape == () else out
 '''
 
 TABLES_CLASS = '''class Tables:
