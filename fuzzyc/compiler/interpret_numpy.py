@@ -99,13 +99,26 @@ def bind(names, args, signals):
         )
         raise TypeError(f"kernel inputs are {', '.join(names)}: " + "; ".join(parts))
     arrays = [np.asarray(signals[name], dtype=float) for name in names]
-    shape = np.broadcast_shapes(*(a.shape for a in arrays))
+    shapes = {a.shape for a in arrays}  # broadcast_shapes costs 3 us, equal shapes need none
+    shape = next(iter(shapes)) if len(shapes) == 1 else np.broadcast_shapes(*shapes)
     if len(shape) > 1:
         raise ValueError(f"keyword inputs must be scalars or 1-D arrays, got shape {shape}")
     X = np.empty((n, shape[0] if shape else 1))
     for k, a in enumerate(arrays):
         X[k] = a
     return X, shape
+
+
+def _runs(n, joins):
+    """(start, stop) of consecutive runs over range(n): j extends the run from start where
+    ``joins(start, j)``."""
+    k = 0
+    while k < n:
+        j = k + 1
+        while j < n and joins(k, j):
+            j += 1
+        yield k, j
+        k = j
 
 
 def _gather(W, rows, ws, name):
@@ -169,58 +182,39 @@ class Interpreter:
         self.negated = np.flatnonzero(t.atom_negated)
         # antecedent nodes: runs of one (level, op), each one stacked operation
         self.groups = []
-        k = 0
-        while k < M:
-            j = k
-            while j < M and t.node_level[j] == t.node_level[k] and t.node_op[j] == t.node_op[k]:
-                j += 1
+        for k, j in _runs(M, lambda k, j: t.node_level[j] == t.node_level[k] and t.node_op[j] == t.node_op[k]):
             op = NODE_OPS[int(t.node_op[k])]
             self.groups.append((A + k, A + j, op, _rows(t.node_a[k:j]), _rows(t.node_b[k:j]) if op != "not" else None))
-            k = j
-        # unit strengths: members padded to the largest unit with the zero row after the work rows
-        U = len(t.unit_members) - 1
-        self.n_units = U
-        sizes = np.diff(t.unit_members)
-        depth = int(sizes.max()) if U else 0
-        index = np.full((depth, U), self.n_work, dtype=np.intp)
-        scale = np.zeros((depth, U, 1))
-        for u in range(U):
-            first, last = t.unit_members[u], t.unit_members[u + 1]
-            index[: last - first, u] = t.member_root[first:last]
-            scale[: last - first, u, 0] = t.member_weight[first:last]
-        self.member_index = index
-        self.member_scale = None if not np.any(scale[index != self.n_work] != 1.0) else scale
-        self.flat = None
-        if not self.and_prod and not self.add and U:
-            self.flat = self._flat(t, A)
+        # unit strengths from their members' roots, and up to SMALL rows from their AND chains
+        self.n_units = len(t.unit_members) - 1
+        self.members = self._unit_form([[(int(r),)] for r in t.member_root])
+        chains = None if self.and_prod or self.add or not self.n_units else _chains(t, A, not self.or_probor)
+        self.flat = None if chains is None else self._unit_form(chains)
+        if self.flat is not None and self.flat[0].size > MAX_CHAIN_CELLS:
+            self.flat = None
         # per output in evaluation order: the method for its kind and what it reads
         self.steps = []
         for o in t.output_order:
             kind, data = self._output(int(o))
             self.steps.append((getattr(self, "_" + kind), int(o), data))
 
-    def _flat(self, t, A):
-        """The small-batch form of the unit strengths: [atom, chain, unit] indices into the atom
-        rows (padding: a row of ones for short chains, a row of zeros for short units) and the
-        weights [chain, unit, 1]; None where the chains are not exact or too many."""
-        chains = _chains(t, A, not self.or_probor)
-        if chains is None:
-            return None
-        per_unit = [
-            [(c, float(t.member_weight[e])) for e in range(t.unit_members[u], t.unit_members[u + 1]) for c in chains[e]]
-            for u in range(self.n_units)
-        ]
-        arity = max(len(c) for slots in per_unit for c, _ in slots)
-        depth = max(len(slots) for slots in per_unit)
-        if arity * depth * self.n_units > MAX_CHAIN_CELLS:
-            return None
-        index = np.full((arity, depth, self.n_units), A, dtype=np.intp)  # row A: zeros
+    def _unit_form(self, chains):
+        """Each unit's strength as the max (or sum) over its members' weighted AND chains of work
+        rows (``chains[member]``: tuples of W rows): [atom, chain, unit] indices into W (padding:
+        the row of ones for short chains, the row of zeros for short units) and the weights
+        [chain, unit, 1], None where all are 1."""
+        t, zero = self.t, self.n_work
+        members = [range(t.unit_members[u], t.unit_members[u + 1]) for u in range(self.n_units)]
+        per_unit = [[(c, float(t.member_weight[e])) for e in unit for c in chains[e]] for unit in members]
+        arity = max((len(c) for slots in per_unit for c, _ in slots), default=1)
+        depth = max((len(slots) for slots in per_unit), default=1)
+        index = np.full((arity, depth, self.n_units), zero, dtype=np.intp)
         scale = np.zeros((depth, self.n_units, 1))
         for u, slots in enumerate(per_unit):
             for k, (c, wt) in enumerate(slots):
-                index[:, k, u] = list(c) + [A + 1] * (arity - len(c))  # row A + 1: ones
+                index[:, k, u] = list(c) + [zero + 1] * (arity - len(c))
                 scale[k, u, 0] = wt
-        return index, None if not np.any(scale[index[0] != A] != 1.0) else scale
+        return index, None if not np.any(scale[index[0] != zero] != 1.0) else scale
 
     def _output(self, o):
         t = self.t
@@ -231,28 +225,21 @@ class Interpreter:
             cover = np.ascontiguousarray(t.cover_unit[o, :, :depth].T)
             mu = np.ascontiguousarray(t.cover_mu[o, :, :depth].T).reshape(depth, -1, 1)
             grid = t.grid[o].copy()
-            runs, k, S = [], 0, len(grid)
-            while k < S:  # runs of samples covered by the same units, each unit's memberships a column
-                j = k + 1
-                while j < S and np.array_equal(t.cover_unit[o, j], t.cover_unit[o, k]):
-                    j += 1
+            runs = []  # runs of samples covered by the same units, each unit's memberships a column
+            for k, j in _runs(len(grid), lambda k, j: np.array_equal(t.cover_unit[o, j], t.cover_unit[o, k])):
                 units = [int(u) for u in t.cover_unit[o, k] if u != self.n_units]
-                mus = [t.cover_mu[o, k:j, d].reshape(-1, 1).copy() for d in range(len(units))]
-                runs.append((k, j, units, mus))
-                k = j
+                runs.append((k, j, units, [t.cover_mu[o, k:j, d].reshape(-1, 1).copy() for d in range(len(units))]))
             return kind, (cover, mu, grid, np.stack([grid, np.ones_like(grid)]), runs)
         if kind == "sugeno":
             return kind, (units, t.unit_level_coef[units], t.unit_level_const[units].reshape(-1, 1))
         if kind == "bands":
             n = units.stop - units.start
             p0, p1 = int(t.output_pairs[o]), int(t.output_pairs[o + 1])
-            pairs, k = [], p0
-            while k < p1:  # one stacked minimum per run of pairs that reads no pair of the run
-                j = k + 1
-                while j < p1 and t.pair_left[j] < n + k - p0 and t.pair_right[j] < n + k - p0:
-                    j += 1
-                pairs.append((n + k - p0, n + j - p0, _rows(t.pair_left[k:j]), _rows(t.pair_right[k:j])))
-                k = j
+            left, right = t.pair_left[p0:p1], t.pair_right[p0:p1]
+            pairs = [  # one stacked minimum per run of pairs that reads no pair of the run
+                (n + k, n + j, _rows(left[k:j]), _rows(right[k:j]))
+                for k, j in _runs(p1 - p0, lambda k, j: left[j] < n + k and right[j] < n + k)
+            ]
             b0, b1 = int(t.output_bands[o]), int(t.output_bands[o + 1])
             nb = b1 - b0
             coef = t.band_coef[b0:b1]
@@ -276,22 +263,18 @@ class Interpreter:
         return kind, units
 
     def _kit(self, B):
-        """The buffers a call of B rows uses on every path but the DAG's and the closed forms',
-        with their constant rows written: made once per workspace and width, since one
+        """The buffers a call of B rows uses but for the DAG's and the closed forms' scratch, with
+        their constant rows written: made once per workspace and width, since one
         ``ws(name, ...)`` lookup costs as much as a small numpy call."""
-        flat = self.flat if B <= SMALL else None
-        if flat is None:
-            W = np.empty((self.n_work + 1, B))  # atoms, antecedent nodes, then a zero row
-            W[self.n_work] = 0.0
-        else:
-            W = np.empty((self.A + 2, B))  # atoms, then a row of zeros and a row of ones
-            W[self.A] = 0.0
-            W[self.A + 1] = 1.0
+        form = self.flat if B <= SMALL and self.flat is not None else self.members
+        W = np.empty((self.n_work + 2, B))  # atoms, antecedent nodes, then a row of zeros and one of ones
+        W[self.n_work :] = [[0.0], [1.0]]
         strength = np.empty((self.n_units + 1, B))  # unit strengths, then a zero row (the covers' padding)
         strength[self.n_units] = 0.0
         MU = W if self.plain else np.empty((self.n_rows, B))
+        FA = np.empty(form[0].shape + (B,))  # [atom, chain, unit, B]
         kit = {
-            "flat": flat,
+            "form": form,
             "W": W,
             "MU": MU,
             "S:U": strength[: self.n_units],
@@ -300,12 +283,11 @@ class Interpreter:
             "S": strength,
             "X": np.empty((len(self.t.input_lo), B)),  # for ``row``
             "OUT": np.empty((len(self.t.output_kind), B)),
-        }
-        if flat is not None:
-            kit["FA"] = np.empty(flat[0].shape + (B,))  # [atom, chain, unit, B]
-            kit["FF"] = np.empty(flat[0].shape[1:] + (B,))
+            "FA": FA,
+            "F": FA[0] if len(FA) == 1 else np.empty(FA.shape[1:]),  # [chain, unit, B]
             # short chains: the minimum as binary calls over these views (a reduce costs 3 of them)
-            kit["FA:atoms"] = tuple(kit["FA"]) if len(kit["FA"]) <= SHORT_CHAIN else None
+            "FA:atoms": tuple(FA) if 1 < len(FA) <= SHORT_CHAIN else None,
+        }
         for _, o, data in self.steps:
             if OUTPUT_KINDS[int(self.t.output_kind[o])] == "grid":
                 cover, grid = data[0], data[2]
@@ -349,7 +331,7 @@ class Interpreter:
 
     def _evaluate(self, X, OUT, ws, kit):
         B = X.shape[1]
-        flat, W, MU, strength = kit["flat"], kit["W"], kit["MU"], kit["S"]
+        W, MU, strength = kit["W"], kit["MU"], kit["S"]
         if self.triangles is not None:
             rows, inputs, shift, slope = self.triangles
             x2 = X.take(inputs, axis=0, out=kit["LR"], mode="clip")
@@ -368,29 +350,26 @@ class Interpreter:
             if len(self.negated):
                 V[self.negated] = 1.0 - V[self.negated]
             W[: self.A] = V
-        if flat is not None:
-            index, scale = flat
-            FA, F, atoms = kit["FA"], kit["FF"], kit["FA:atoms"]
-            W.take(index, axis=0, out=FA, mode="clip")
-            if atoms is None:
-                np.minimum.reduce(FA, axis=0, out=F)
-            elif len(atoms) == 1:
-                F[...] = atoms[0]
-            else:
-                np.minimum(atoms[0], atoms[1], out=F)
-                for more in atoms[2:]:
-                    np.minimum(F, more, out=F)
-            if scale is not None:
-                np.multiply(F, scale, out=F)
-            np.maximum.reduce(F, axis=0, out=kit["S:U"])
-        else:
-            self._dag(W, strength, B, ws)
+        index, scale = kit["form"]
+        if index is self.members[0]:
+            self._nodes(W, B, ws)
+        FA, F, atoms = kit["FA"], kit["F"], kit["FA:atoms"]
+        W.take(index, axis=0, out=FA, mode="clip")
+        if atoms is not None:
+            np.minimum(atoms[0], atoms[1], out=F)
+            for more in atoms[2:]:
+                np.minimum(F, more, out=F)
+        elif len(FA) > 1:
+            np.minimum.reduce(FA, axis=0, out=F)
+        if scale is not None:
+            np.multiply(F, scale, out=F)
+        (np.add if self.add else np.maximum).reduce(F, axis=0, out=kit["S:U"])
         for step, o, data in self.steps:
             step(o, data, X, OUT, strength, ws, kit)
         return OUT
 
-    def _dag(self, W, strength, B, ws):
-        """Antecedent nodes level by level, then each unit's strength from its members."""
+    def _nodes(self, W, B, ws):
+        """Antecedent nodes level by level (the chains' form has none)."""
         for start, stop, op, a, b in self.groups:
             dst = W[start:stop]
             left = _gather(W, a, ws, "G0")
@@ -408,14 +387,6 @@ class Interpreter:
                 np.multiply(left, right, out=dst)
             else:
                 np.minimum(left, right, out=dst)
-        if len(self.member_index) == 1 and self.member_scale is None:
-            W.take(self.member_index[0], axis=0, out=strength[: self.n_units], mode="clip")
-        elif self.n_units:
-            F = ws("F", *self.member_index.shape, B)  # [member slot, unit, B]
-            W.take(self.member_index, axis=0, out=F, mode="clip")
-            if self.member_scale is not None:
-                np.multiply(F, self.member_scale, out=F)
-            (np.add if self.add else np.maximum).reduce(F, axis=0, out=strength[: self.n_units])
 
     def _constant(self, o, units, X, OUT, strength, ws, kit):
         OUT[o] = self.t.no_fire[o]
