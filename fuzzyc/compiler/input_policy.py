@@ -39,18 +39,6 @@ class InputPolicies:
     def from_plan(cls, plan):
         return cls([i.name for i in plan.inputs], [(i.lo, i.hi) for i in plan.inputs], [i.policy for i in plan.inputs])
 
-    def nan_error(self, k, row):
-        return InputError(
-            f"input '{self.names[k]}' is NaN at row {row} (its out-of-range policy is '{self.policies[k]}'; "
-            "use 'nan' to get NaN outputs instead)"
-        )
-
-    def range_error(self, k, row, value):
-        return InputError(
-            f"input '{self.names[k]}' = {value!r} at row {row} is outside its range "
-            f"[{self.lo[k, 0]:g}, {self.hi[k, 0]:g}] (policy 'error')"
-        )
-
     def apply(self, xp, X, bounds=None):
         """X [n, B] -> (the values the rules see [n, B], the rows the ``nan`` policy blanks [B],
         or None where no input has it). ``bounds``: (lo, clip_lo, clip_hi) as ``xp`` arrays, where
@@ -62,14 +50,20 @@ class InputPolicies:
             for k, policy in enumerate(self.policies):
                 bad = X[k] != X[k]
                 if policy != "nan" and bad.any():
-                    raise self.nan_error(k, _first(bad))
+                    raise InputError(
+                        f"input '{self.names[k]}' is NaN at row {_first(bad)} (its out-of-range policy is "
+                        f"'{policy}'; use 'nan' to get NaN outputs instead)"
+                    )
         blank = None
         for k, policy in enumerate(self.policies):
             if policy == "error":
                 bad = (X[k] < self.lo[k, 0]) | (X[k] > self.hi[k, 0])
                 if bad.any():
                     r = _first(bad)
-                    raise self.range_error(k, r, float(X[k][r]))
+                    raise InputError(
+                        f"input '{self.names[k]}' = {float(X[k][r])!r} at row {r} is outside its range "
+                        f"[{self.lo[k, 0]:g}, {self.hi[k, 0]:g}] (policy 'error')"
+                    )
             elif policy == "nan":
                 bad = ~((X[k] >= self.lo[k, 0]) & (X[k] <= self.hi[k, 0]))
                 blank = bad if blank is None else (blank | bad)

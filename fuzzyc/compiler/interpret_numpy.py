@@ -27,7 +27,7 @@ import numpy as np
 
 from fuzzyc.compiler.defuzzify import MATLAB_DEFUZZIFIERS
 from fuzzyc.compiler.lowered import DEFUZZIFIERS, EXPR_OPS, NODE_OPS, OUTPUT_KINDS, SHAPES
-from fuzzyc.compiler.membership_array import FUNCTIONS, NUMPY, triangles_strict
+from fuzzyc.compiler.membership_array import FUNCTIONS, NUMPY
 
 # --- the interpreter (a standalone module embeds the text from here on) ---
 
@@ -109,6 +109,21 @@ def bind(names, args, signals):
     return X, shape
 
 
+def triangles_strict(x2, shift, slope, out):
+    """``triangle`` for n stacked rows with ``a < b < c``, in place on numpy arrays, to the bit:
+    ``max(min((x - a) / (b - a), (c - x) / (c - b)), 0)`` (each side is the other's value or
+    above 1 wherever that one applies), with ``(c - x) / (c - b)`` written ``(x - c) / (b - c)``
+    (negating both operands is exact), so both sides are one subtraction and one division over
+    ``x2`` [2n, B], each row's input twice. ``shift`` [2n, 1] is the rows' a then their c,
+    ``slope`` [2n, 1] their b - a then b - c; ``x2`` is overwritten, ``out`` [n, B] written. The
+    numpy interpreter's form, as the compiled loop's."""
+    n = len(x2) // 2
+    np.subtract(x2, shift, out=x2)
+    np.divide(x2, slope, out=x2)
+    np.minimum(x2[:n], x2[n:], out=x2[:n])
+    return np.maximum(x2[:n], 0.0, out=out)
+
+
 def _runs(n, joins):
     """(start, stop) of consecutive runs over range(n): j extends the run from start where
     ``joins(start, j)``."""
@@ -129,11 +144,11 @@ def _gather(W, rows, ws, name):
     return W.take(rows, axis=0, out=ws(name, len(rows), W.shape[1]), mode="clip")
 
 
-def _probor_into(acc, other):
-    """acc <- acc + other - acc * other (probabilistic OR), in place."""
-    prod = acc * other
-    np.add(acc, other, out=acc)
-    np.subtract(acc, prod, out=acc)
+def _probor(a, b, out, prod=None):
+    """out <- a + b - a * b (probabilistic OR; ``out`` may be ``a``), the product into ``prod``."""
+    prod = np.multiply(a, b, out=prod)
+    np.add(a, b, out=out)
+    return np.subtract(out, prod, out=out)
 
 
 class Interpreter:
@@ -152,6 +167,7 @@ class Interpreter:
         self.errstate = bool(curved) or "matlab" in policies.policies
         codes = [int(c) for c in t.codes]
         self.and_prod, self.or_probor, self.impl_prod, self.aggregation, self.add, self.defuzzifier = codes
+        self.aggregate = (np.maximum, np.add, _probor)[self.aggregation]
         self.n_rows, A, M = len(t.row_input), len(t.atom_row), len(t.node_op)
         self.A, self.n_work = A, A + M
         # membership rows, one stacked call per shape kind (points: one call per row)
@@ -306,7 +322,7 @@ class Interpreter:
         Xc, blank = self.policies.apply(NUMPY, X)
         for start in range(0, B, CHUNK):
             stop = start + CHUNK
-            self._quiet(Xc[:, start:stop], OUT[:, start:stop], ws, ws.kit(self, min(B - start, CHUNK), self._kit))
+            self._quiet(Xc[:, start:stop], OUT[:, start:stop], ws, ws.kit(min(B - start, CHUNK), self._kit))
         if blank is not None:
             OUT[:, blank] = np.nan
         return result
@@ -317,7 +333,7 @@ class Interpreter:
         xs = self.policies.row(values)
         if xs is None:
             return None
-        kit = ws.kit(self, 1, self._kit)
+        kit = ws.kit(1, self._kit)
         X, OUT = kit["X"], kit["OUT"]
         X[:, 0] = xs
         self._quiet(X, OUT, ws, kit)
@@ -380,9 +396,7 @@ class Interpreter:
             if op == "max" or (op == "or" and not self.or_probor):
                 np.maximum(left, right, out=dst)
             elif op == "or":
-                product = np.multiply(left, right, out=ws("T", stop - start, B))
-                np.add(left, right, out=dst)
-                np.subtract(dst, product, out=dst)
+                _probor(left, right, dst, ws("T", stop - start, B))
             elif self.and_prod:
                 np.multiply(left, right, out=dst)
             else:
@@ -426,10 +440,7 @@ class Interpreter:
             for u, m in zip(units[1:], mus[1:]):
                 other = T[: stop - start]
                 implication(strength[u : u + 1], m, out=other)
-                if self.aggregation == 2:
-                    _probor_into(AGG[start:stop], other)
-                else:
-                    (np.add if self.aggregation == 1 else np.maximum)(AGG[start:stop], other, out=AGG[start:stop])
+                self.aggregate(AGG[start:stop], other, out=AGG[start:stop])
 
     def _grid_cover(self, cover, mu, strength, H, H_units, AGG, implication):
         """The output set at every sample at once: the covering units' strengths gathered into
@@ -438,14 +449,12 @@ class Interpreter:
         implication(H, mu, out=H)
         if len(H) == 1:
             AGG[...] = H[0]
-        elif self.aggregation == 2:
-            AGG[...] = H[0]
-            for d in range(1, len(H)):
-                _probor_into(AGG, H[d])
-        elif len(H) == 2:  # one binary call costs a third of a reduce's
-            (np.add if self.aggregation == 1 else np.maximum)(H_units[0], H_units[1], out=AGG)
+        elif len(H) == 2 or self.aggregation == 2:  # a binary call costs a third of a reduce's
+            self.aggregate(H_units[0], H_units[1], out=AGG)
+            for more in H_units[2:]:
+                self.aggregate(AGG, more, out=AGG)
         else:
-            (np.add if self.aggregation == 1 else np.maximum).reduce(H, axis=0, out=AGG)
+            self.aggregate.reduce(H, axis=0, out=AGG)
 
     def _sugeno(self, o, data, X, OUT, strength, ws, kit):
         units, coef, const = data

@@ -15,6 +15,8 @@ The compiled loop's scalar definitions are in ``loop_numba``; the tests' referen
 
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 
 from fuzzyc import membership as mf
@@ -68,21 +70,6 @@ def triangle(xp, x, a, b, c):
     left = xp.where((a < x) & (x < b), (x - a) / xp.safe(b - a), 0.0)
     right = xp.where((b < x) & (x < c), (c - x) / xp.safe(c - b), 0.0)
     return xp.where(x == b, 1.0, left + right)
-
-
-def triangles_strict(x2, shift, slope, out):
-    """``triangle`` for n stacked rows with ``a < b < c``, in place on numpy arrays, to the bit:
-    ``max(min((x - a) / (b - a), (c - x) / (c - b)), 0)`` (each side is the other's value or
-    above 1 wherever that one applies), with ``(c - x) / (c - b)`` written ``(x - c) / (b - c)``
-    (negating both operands is exact), so both sides are one subtraction and one division over
-    ``x2`` [2n, B], each row's input twice. ``shift`` [2n, 1] is the rows' a then their c,
-    ``slope`` [2n, 1] their b - a then b - c; ``x2`` is overwritten, ``out`` [n, B] written. The
-    numpy interpreter's form, as the compiled loop's."""
-    n = len(x2) // 2
-    np.subtract(x2, shift, out=x2)
-    np.divide(x2, slope, out=x2)
-    np.minimum(x2[:n], x2[n:], out=x2[:n])
-    return np.maximum(x2[:n], 0.0, out=out)
 
 
 def trapezoid(xp, x, a, b, c, d):
@@ -214,32 +201,18 @@ def vertices(shape_type: str, p) -> list[tuple]:
 
 
 def polyline(shape, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices (y, mu) of a piecewise-linear shape restricted to ``[lo, hi]``, in order.
-
-    A vertical edge (``a == b`` in a triangle) is two vertices at the same y; integrals do not
-    see it. Beyond its first and last vertex a shape keeps that vertex's value.
-    """
+    """``vertices`` restricted to ``[lo, hi]``: the limit from inside at each end, then the
+    vertices strictly inside. A vertical edge (``a == b`` in a triangle) is two vertices at the
+    same y; integrals do not see it."""
     corners = vertices(shape.type, [float(v) for v in shape.params()])
-    xs, ys = [x for x, _ in corners], [y for _, y in corners]
-    xs, ys = [float(v) for v in xs], [float(v) for v in ys]
-    n = len(xs)
+    xs, ys = [float(x) for x, _ in corners], [float(y) for _, y in corners]
 
-    def right_limit(v):
-        i = max((k for k in range(n) if xs[k] <= v), default=None)
-        if i is None:
-            return ys[0]
-        if i == n - 1:
-            return ys[-1]
+    def on_segment(i, v):  # vertex i's side of v, ends held constant
+        if i < 0 or i == len(xs) - 1:
+            return ys[0] if i < 0 else ys[-1]
         return ys[i] + (ys[i + 1] - ys[i]) * (v - xs[i]) / (xs[i + 1] - xs[i])
 
-    def left_limit(v):
-        j = min((k for k in range(n) if xs[k] >= v), default=None)
-        if j is None:
-            return ys[-1]
-        if j == 0:
-            return ys[0]
-        return ys[j - 1] + (ys[j] - ys[j - 1]) * (v - xs[j - 1]) / (xs[j] - xs[j - 1])
-
-    out_x = [lo] + [x for x in xs if lo < x < hi] + [hi]
-    out_y = [right_limit(lo)] + [y for x, y in zip(xs, ys) if lo < x < hi] + [left_limit(hi)]
-    return np.asarray(out_x), np.asarray(out_y)
+    inside = [k for k in range(len(xs)) if lo < xs[k] < hi]
+    # right limit at lo: the last vertex at or before it; left limit at hi: the one before the first at or after it
+    start, stop = on_segment(bisect.bisect_right(xs, lo) - 1, lo), on_segment(bisect.bisect_left(xs, hi) - 1, hi)
+    return np.asarray([lo] + [xs[k] for k in inside] + [hi]), np.asarray([start] + [ys[k] for k in inside] + [stop])

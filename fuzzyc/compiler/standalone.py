@@ -98,8 +98,6 @@ def _helpers(tables) -> list[str]:
         inspect.getsource(f) for f in (input_policy.InputError, input_policy.InputPolicies, input_policy._first)
     )
     helpers.extend(inspect.getsource(mfn.FUNCTIONS[t]) for t in needed)
-    if "triangle" in used:
-        helpers.append(inspect.getsource(mfn.triangles_strict))
     helpers.append("FUNCTIONS = {" + "".join(f"{t!r}: {mfn.FUNCTIONS[t].__name__}, " for t in used) + "}")
     name = lowered.DEFUZZIFIERS[int(tables.codes[5])]
     grid = np.any(tables.output_kind == lowered.GRID)

@@ -12,29 +12,24 @@ import numpy as np
 
 
 class Workspace:
-    """``ws(name, *shape)`` -> an uninitialised float array, the same one on every call."""
+    """``ws(name, *shape)`` -> an uninitialised float array, the same one on every call. One per
+    interpreter and thread: ``kit`` keys are the interpreter's own."""
 
-    MAX_BUFFERS = 256  # batch widths change from call to call: forget them all past this
+    MAX_ITEMS = 256  # batch widths change from call to call: forget them all past this
 
     def __init__(self):
-        self.buffers = {}
-        self.kits = {}
+        self.items = {}
 
-    def kit(self, owner, width, make):
-        """``make(width)``, made once per owner and width: buffers a caller takes together, for
-        one lookup per call instead of one per buffer."""
-        kit = self.kits.get((id(owner), width))
-        if kit is None:
-            if len(self.kits) >= self.MAX_BUFFERS:
-                self.kits.clear()
-            kit = self.kits[(id(owner), width)] = make(width)
-        return kit
+    def kit(self, key, make):
+        """``make(key)``, made once per key: e.g. the buffers of one batch width that a caller
+        takes together, for one lookup per call instead of one per buffer."""
+        item = self.items.get(key)
+        if item is None:
+            if len(self.items) >= self.MAX_ITEMS:
+                self.items.clear()
+            item = self.items[key] = make(key)
+        return item
 
     def __call__(self, name, *shape):
-        key = (name, shape)
-        buf = self.buffers.get(key)
-        if buf is None:
-            if len(self.buffers) >= self.MAX_BUFFERS:
-                self.buffers.clear()
-            buf = self.buffers[key] = np.empty(shape)
-        return buf
+        buf = self.items.get((name, shape))
+        return buf if buf is not None else self.kit((name, shape), lambda key: np.empty(shape))
