@@ -418,15 +418,25 @@ class Interpreter:
         if name != "centroid":
             MATLAB_DEFUZZIFIERS[name](AGG, grid, self.t.no_fire[o], OUT[o])
             return
-        if B == 1:  # one product, and the division on floats
-            num, den = np.matmul(grid_ones, AGG, out=ND).ravel().tolist()
-            OUT[o, 0] = num / den if den > 0.0 else self.t.no_fire[o]
+        if B == 1:
+            np.matmul(grid_ones, AGG, out=ND)
+        else:  # two matrix-vector products beat one [2, S] @ [S, B] and a column sum
+            np.matmul(grid, AGG, out=ND[0])
+            np.matmul(grid_ones[1], AGG, out=ND[1])
+        self._centroid(ND, o, OUT)
+
+    def _centroid(self, ND, o, OUT, center=None):
+        """OUT[o] <- moment / area (+ ``center``) from ND [moment, area], or the no-fire value
+        where the area is 0; one row on floats (a division on floats beats three calls)."""
+        if OUT.shape[1] == 1:
+            num, den = ND.ravel().tolist()
+            OUT[o, 0] = (num / den if center is None else num / den + center) if den > 0.0 else self.t.no_fire[o]
             return
-        # two matrix-vector products beat one [2, S] @ [S, B] and a column sum
-        np.matmul(grid, AGG, out=ND[0])
-        np.matmul(grid_ones[1], AGG, out=ND[1])
         OUT[o] = self.t.no_fire[o]
-        np.divide(ND[0], ND[1], out=OUT[o], where=ND[1] > 0.0)
+        fired = ND[1] > 0.0
+        np.divide(ND[0], ND[1], out=OUT[o], where=fired)
+        if center is not None:
+            np.add(OUT[o], center, out=OUT[o], where=fired)
 
     def _grid_runs(self, runs, strength, AGG, implication, ws):
         """The output set run by run: one broadcast operation per covering unit, no gather."""
@@ -495,15 +505,7 @@ class Interpreter:
             np.multiply(v, v, out=P[nb : 2 * nb])
         if degree >= 3:
             np.multiply(P[nb : 2 * nb], v, out=P[2 * nb :])
-        ND = np.matmul(coef, P, out=ws("ND", 2, B))  # [moment about the centre, area]
-        if B == 1:  # the division on floats
-            num, den = ND.ravel().tolist()
-            OUT[o, 0] = num / den + center if den > 0.0 else self.t.no_fire[o]
-            return
-        OUT[o] = self.t.no_fire[o]
-        fired = ND[1] > 0.0
-        np.divide(ND[0], ND[1], out=OUT[o], where=fired)
-        np.add(OUT[o], center, out=OUT[o], where=fired)
+        self._centroid(np.matmul(coef, P, out=ws("ND", 2, B)), o, OUT, center)  # [moment about the centre, area]
 
     def _rows(self, o, units, X, OUT, strength, ws, kit):
         if self.integrate is None:

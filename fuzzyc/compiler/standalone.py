@@ -101,13 +101,10 @@ def _helpers(tables) -> list[str]:
     helpers.append("FUNCTIONS = {" + "".join(f"{t!r}: {mfn.FUNCTIONS[t].__name__}, " for t in used) + "}")
     name = lowered.DEFUZZIFIERS[int(tables.codes[5])]
     grid = np.any(tables.output_kind == lowered.GRID)
-    defuzzifiers = {name: dz.MATLAB_DEFUZZIFIERS[name]} if grid and name in dz.MATLAB_DEFUZZIFIERS else {}
-    defuzzifiers.pop("centroid", None)  # the interpreter sums the centroid itself
-    for fn in defuzzifiers.values():
-        if fn in (dz.mom, dz.som, dz.lom):
-            helpers.append(inspect.getsource(dz._max_set))
-        helpers.append(inspect.getsource(fn))
-    helpers.append("MATLAB_DEFUZZIFIERS = {" + "".join(f"{k!r}: {f.__name__}, " for k, f in defuzzifiers.items()) + "}")
+    fn = dz.MATLAB_DEFUZZIFIERS.get(name) if grid and name != "centroid" else None  # it sums the centroid itself
+    if fn is not None:
+        helpers.extend(inspect.getsource(f) for f in ((dz._max_set,) if fn in (dz.mom, dz.som, dz.lom) else ()) + (fn,))
+    helpers.append("MATLAB_DEFUZZIFIERS = {" + (f"{name!r}: {fn.__name__}, " if fn else "") + "}")
     helpers.append(inspect.getsource(Workspace))
     return helpers
 
