@@ -5,6 +5,7 @@ Run (one core, as the targets are stated):
     taskset -c 0 .venv/bin/python benchmarks/bench_kernel.py            # all peers
     taskset -c 0 .venv/bin/python benchmarks/bench_kernel.py --quick    # fewer repeats, no peers' venvs
     taskset -c 0 .venv/bin/python benchmarks/bench_kernel.py --scaling-only   # load/check/compile/evaluate by size
+    taskset -c 0 .venv/bin/python benchmarks/bench_kernel.py --row-floor      # one row without numba, and its bound
 
 pyfuzzylite pins numpy<2 and simpful is not a dependency, so each is installed into its own
 virtual environment under ``~/.cache/fuzzyc-bench/`` (created on first use, with pip; pass
@@ -17,6 +18,10 @@ The scaling table follows the rulebook's size: the paper's 75 rules, then genera
 (``tests/grid_rulebooks.py``: triangles on [0, 1], one rule per cell of the full grid) of 125 to
 3 125 rules; per size the seconds to load (parse and build the model), check and compile, and
 the default kernel's evaluations per second at 100 000 rows (``--quick``: up to 625 rules).
+
+``--row-floor`` bounds one row without numba (``jit=False``) from below: the numpy calls the
+interpreter makes for one row of the paper rulebook, on its own tables and buffers, back to back
+with no Python between them, beside ``Interpreter.row``, ``Kernel.row`` and ``kernel(X)``.
 """
 
 from __future__ import annotations
@@ -302,6 +307,62 @@ def scaling(quick: bool, budget: float, repeats: int) -> list[dict]:
     return rows
 
 
+# --- one row without numba, and the least it can cost ---
+
+ROW = (0.1, 0.05, 3.0)
+
+
+def row_floor(budget: float, repeats: int) -> list[tuple[str, float]]:
+    """(label, seconds) for one row of the paper rulebook: the interpreter's numpy calls alone
+    (the floor any interpreter over these tables pays, one call per stage's operation), one numpy
+    call on a one-element array, then ``Interpreter.row``, ``Kernel.row`` and ``kernel(X)``."""
+    from spec_paper import paper_rulebook
+
+    import fuzzyc
+    from fuzzyc.compiler.workspace import Workspace
+
+    k = fuzzyc.compile(paper_rulebook(), jit=False)
+    it, ws = k._interpret, Workspace()
+    kit = ws.kit(1, it._kit)
+    # the paper's path: strict triangles in place, the rules as AND chains of 3 atoms, one grid
+    # output by cover, the centroid on floats
+    rows, inputs, shift, slope = it.triangles
+    ((step, o, (cover, mu, grid, grid_ones, runs)),) = it.steps
+    assert isinstance(rows, slice) and it.plain and len(kit["FA:atoms"]) == 3 and it.flat[1] is None
+    X, x2, MU, W, FA, F, S = (kit[name] for name in ("X", "LR", "MU:triangles", "W", "FA", "F", "S"))
+    X[:, 0] = ROW
+    n, (a0, a1, a2), index, SU = len(inputs) // 2, kit["FA:atoms"], it.flat[0], kit["S:U"]
+    left, right = x2[:n], x2[n:]
+    AGG, H, ND, (h0, h1, *more) = kit[o]
+    assert not more, "the floor below takes two covering units"
+
+    def calls():
+        X.take(inputs, axis=0, out=x2, mode="clip")  # memberships: 5 calls
+        np.subtract(x2, shift, out=x2)
+        np.divide(x2, slope, out=x2)
+        np.minimum(left, right, out=left)
+        np.maximum(left, 0.0, out=MU)
+        W.take(index, axis=0, out=FA, mode="clip")  # unit strengths: 4
+        np.minimum(a0, a1, out=F)
+        np.minimum(F, a2, out=F)
+        np.maximum.reduce(F, axis=0, out=SU)
+        S.take(cover, axis=0, out=H, mode="clip")  # output set and centroid: 4, and a division
+        np.minimum(H, mu, out=H)
+        np.maximum(h0, h1, out=AGG)
+        num, den = np.matmul(grid_ones, AGG, out=ND).ravel().tolist()
+        return num / den
+
+    assert abs(calls() - k.row(*ROW)[0]) < 1e-15
+    one = np.zeros(1)
+    return [
+        ("the interpreter's 13 numpy calls alone", best_time(calls, budget, repeats)),
+        ("one np.minimum on one element", best_time(lambda: np.minimum(one, one, out=one), budget, repeats)),
+        ("Interpreter.row", best_time(lambda: it.row(ROW, ws), budget, repeats)),
+        ("Kernel.row (jit=False)", best_time(lambda: k.row(*ROW), budget, repeats)),
+        ("kernel(X), batch 1 (jit=False)", best_time(functools.partial(k, np.array([ROW])), budget, repeats)),
+    ]
+
+
 def print_scaling(rows: list[dict]) -> None:
     print()
     print(f"scaling with the rulebook (CPU seconds; evaluation at {SCALING_ROWS:,} rows, the default kernel):")
@@ -319,9 +380,10 @@ def main(argv=None) -> int:
     parser.add_argument("--no-install", action="store_true", help="do not create peer venvs")
     parser.add_argument("--peers", default="scikit-fuzzy,simpful,pyfuzzylite", help="comma-separated peers to time")
     parser.add_argument("--scaling-only", action="store_true", help="only the scaling table")
+    parser.add_argument("--row-floor", action="store_true", help="only one row without numba, and its floor")
     args = parser.parse_args(argv)
     budget, repeats = (0.2, 3) if args.quick else (0.5, 5)
-    flags = (" --quick" if args.quick else "") + (" --scaling-only" if args.scaling_only else "")
+    flags = "".join(f" --{f}" for f in ("quick", "scaling-only", "row-floor") if getattr(args, f.replace("-", "_")))
     print("command: taskset -c 0 .venv/bin/python benchmarks/bench_kernel.py" + flags)
     try:
         import numba
@@ -333,6 +395,11 @@ def main(argv=None) -> int:
         f"machine: {os.cpu_count()} cores visible, affinity {sorted(os.sched_getaffinity(0))}; "
         f"numpy {np.__version__}; {jit}; times are CPU time, best of {repeats}"
     )
+    if args.row_floor:
+        print(f"\none row of the paper rulebook {ROW} without numba (us):")
+        for label, seconds in row_floor(budget, repeats):
+            print(f"  {label:<40}{seconds * 1e6:>8.2f}")
+        return 0
     if args.scaling_only:
         print_scaling(scaling(args.quick, budget, repeats))
         return 0
