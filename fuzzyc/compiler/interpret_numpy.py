@@ -1,6 +1,8 @@
 """The vectorised numpy interpreter over the lowered tables (``lowered.Tables``): the kernel's
 path without numba (``jit=False``) and for every rulebook the compiled loop does not cover, and
-the code ``fuzzyc compile -o`` embeds, with the tables as literals, in a standalone module.
+the code ``fuzzyc compile -o`` embeds, with the tables as literals, in a standalone module; with
+the front both call (``bind``, then ``Interpreter.evaluate`` or ``.row``: the input policies,
+chunks of ``CHUNK`` rows, numpy's warnings where values stay right).
 
 Vectorised over rows: membership rows are evaluated one shape kind at a time (``membership_array``,
 stacked rows against column parameters), the antecedent DAG one (level, op) run at a time, unit
@@ -12,13 +14,15 @@ or per rule.
 Up to ``SMALL`` rows numpy's per-call overhead (about 1.5 us) outweighs the arithmetic, so fewer,
 larger calls win: the rules as AND chains of atoms (where min-AND and max aggregation make
 that the same numbers) in one gather and two reductions instead of the DAG, and the output set
-by one gather of the covering units instead of the runs. For the same reason the buffers of one
-batch width come in one kit (one workspace lookup per call), and one row (``row``) ends on
-floats: the centroid's one product, then a float division.
+by one gather of the covering units instead of the runs (the paper at one row: 32 us, against 81
+with the DAG and 123 with the runs; at 2048 rows the other way round: 1.7 ms, against 2.6 with the
+cover and 3.2 with the chains). For the same reason the buffers of one batch width come in one
+kit (one workspace lookup per call), and one row ends on floats: the centroid's one product, then
+a float division.
 
 Everything below the marker line uses only numpy and the names the standalone module defines
-before it (the shapes, ``NUMPY``, ``MATLAB_DEFUZZIFIERS``, the vocabularies of ``lowered``): the
-module copies that text as it is.
+before it (the shapes, ``NUMPY``, ``InputPolicies``, ``Workspace``, ``MATLAB_DEFUZZIFIERS``, the
+vocabularies of ``lowered``): the module copies that text as it is.
 """
 
 from __future__ import annotations
@@ -94,9 +98,7 @@ def bind(names, args, signals):
     missing = [name for name in names if name not in signals]
     extra = sorted(set(signals) - set(names))
     if missing or extra:
-        parts = (["missing " + ", ".join(missing)] if missing else []) + (
-            ["unknown " + ", ".join(extra)] if extra else []
-        )
+        parts = [f"{word} {', '.join(found)}" for word, found in (("missing", missing), ("unknown", extra)) if found]
         raise TypeError(f"kernel inputs are {', '.join(names)}: " + "; ".join(parts))
     arrays = [np.asarray(signals[name], dtype=float) for name in names]
     shapes = {a.shape for a in arrays}  # broadcast_shapes costs 3 us, equal shapes need none
