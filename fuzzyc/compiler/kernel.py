@@ -107,29 +107,28 @@ class Kernel:
     def __call__(self, *args, **signals):
         X, shape = bind(self._names, args, signals)
         B = X.shape[1]
-        one = self._row(tuple(X[:, 0].tolist())) if B == 1 else None
+        one = self._row(tuple(X.ravel().tolist())) if B == 1 else None
         if one is not None:
             result = np.array(one if self._n_out == 1 else [one])
         elif self._fused is None:
-            result = self._interpret.evaluate(X, self._thread().ws)
+            result = self._interpret.evaluate(X, self._buffers()[0])
         else:
             OUT = np.empty((self._n_out, B))  # C order: numba compiles (and caches) one specialisation
             self._run_fused(np.ascontiguousarray(X), OUT)
             result = OUT.T.copy() if self._n_out > 1 else OUT[0]
         return result[0] if shape == () else result
 
-    def _thread(self):
-        """This thread's buffers: the interpreter's workspace and the loop's scratch."""
-        local = self._local
-        if not hasattr(local, "ws"):
-            local.ws = Workspace()
-            if self._fused is not None:
-                f = self._fused
-                local.scratch, local.work, local.out = np.empty(f.scratch), np.empty(f.row_work), np.empty(self._n_out)
-        return local
+    def _buffers(self):
+        """This thread's (workspace, the loop's scratch, its one-row work and output)."""
+        found = getattr(self._local, "buffers", None)
+        if found is None:
+            f = self._fused
+            sizes = (0, 0, 0) if f is None else (f.scratch, f.row_work, self._n_out)
+            found = self._local.buffers = (Workspace(), *(np.empty(n) for n in sizes))
+        return found
 
     def _run_fused(self, X, OUT):
-        f, scratch = self._fused, self._thread().scratch
+        f, scratch = self._fused, self._buffers()[1]
         if f.clips:
             if f.batch(X, OUT, f.ints, f.floats, scratch) >= 0:
                 self.policies.apply(NUMPY, X)  # raises the InputError naming the input and row
@@ -166,9 +165,9 @@ class Kernel:
     def _row(self, values):
         """A tuple of floats through a one-row path -> a list of floats; None to take the array
         path (a NaN, a value the policy refuses or leaves to the batch loop)."""
-        f, local = self._fused, self._thread()
+        f, (ws, _, work, out) = self._fused, self._buffers()
         if f is None:
-            return self._interpret.row(values, local.ws)
-        if not f.clips or f.row(values, f.ints, f.floats, local.work, local.out) >= 0:
+            return self._interpret.row(values, ws)
+        if not f.clips or f.row(values, f.ints, f.floats, work, out) >= 0:
             return None
-        return local.out.tolist()
+        return out.tolist()
