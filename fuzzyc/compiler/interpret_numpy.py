@@ -1,6 +1,8 @@
 """The vectorised numpy interpreter over the lowered tables (``lowered.Tables``): the kernel's
 path without numba (``jit=False``) and for every rulebook the compiled loop does not cover, and
-the code ``fuzzyc compile -o`` embeds, with the tables as literals, in a standalone module.
+the code ``fuzzyc compile -o`` embeds, with the tables as literals, in a standalone module; with
+the front both call (``bind``, then ``Interpreter.evaluate`` or ``.row``: the input policies,
+chunks of ``CHUNK`` rows, numpy's warnings where values stay right).
 
 Vectorised over rows: membership rows are evaluated one shape kind at a time (``membership_array``,
 stacked rows against column parameters), the antecedent DAG one (level, op) run at a time, unit
@@ -12,13 +14,15 @@ or per rule.
 Up to ``SMALL`` rows numpy's per-call overhead (about 1.5 us) outweighs the arithmetic, so fewer,
 larger calls win: the rules as AND chains of atoms (where min-AND and max aggregation make
 that the same numbers) in one gather and two reductions instead of the DAG, and the output set
-by one gather of the covering units instead of the runs. For the same reason the buffers of one
-batch width come in one kit (one workspace lookup per call), and one row (``row``) ends on
-floats: the centroid's one product, then a float division.
+by one gather of the covering units instead of the runs (the paper at one row: 32 us, against 81
+with the DAG and 123 with the runs; at 2048 rows the other way round: 1.7 ms, against 2.6 with the
+cover and 3.2 with the chains). For the same reason the buffers of one batch width come in one
+kit (one workspace lookup per call), and one row ends on floats: the centroid's one product, then
+a float division.
 
 Everything below the marker line uses only numpy and the names the standalone module defines
-before it (the shapes, ``NUMPY``, ``MATLAB_DEFUZZIFIERS``, the vocabularies of ``lowered``): the
-module copies that text as it is.
+before it (the shapes, ``NUMPY``, ``InputPolicies``, ``Workspace``, ``MATLAB_DEFUZZIFIERS``, the
+vocabularies of ``lowered``): the module copies that text as it is.
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ import numpy as np
 
 from fuzzyc.compiler.defuzzify import MATLAB_DEFUZZIFIERS
 from fuzzyc.compiler.lowered import DEFUZZIFIERS, EXPR_OPS, NODE_OPS, OUTPUT_KINDS, SHAPES
-from fuzzyc.compiler.membership_array import FUNCTIONS, NUMPY, triangles_strict
+from fuzzyc.compiler.membership_array import FUNCTIONS, NUMPY
 
 # --- the interpreter (a standalone module embeds the text from here on) ---
 
@@ -40,6 +44,9 @@ def _rows(index):
     return index
 
 
+CHUNK = 2048
+"""Rows per call of the interpreter: large enough that numpy's per-call overhead is small
+against the arithmetic, small enough that the scratch buffers stay a few megabytes."""
 SMALL = 384
 MAX_CHAINS = 256  # AND chains per antecedent in the small-batch form
 MAX_CHAIN_CELLS = 1 << 14  # [atom, chain, unit] cells of that form, past which the DAG runs
@@ -72,6 +79,65 @@ def _chains(t, A, or_max):
         return None
 
 
+def bind(names, args, signals):
+    """A call's inputs as an [n_inputs, B] float array (a view where possible) and the result's
+    shape: one array X [B, n_inputs] (or one row [n_inputs]) in ``names`` order, or arrays by
+    name (scalars or 1-D, broadcast together)."""
+    n = len(names)
+    if args and signals:
+        raise TypeError("pass either one array X of shape [B, n_inputs] or keyword arrays, not both")
+    if len(args) > 1:
+        raise TypeError(f"expected one positional array X of shape [B, {n}], got {len(args)} arguments")
+    if args:
+        X = np.asarray(args[0], dtype=float)
+        if X.ndim == 1 and X.shape[0] == n:
+            X = X.reshape(1, n)
+        if X.ndim != 2 or X.shape[1] != n:
+            raise ValueError(f"X must have shape [B, {n}] (inputs: {', '.join(names)}), got {X.shape}")
+        return X.T, (X.shape[0],)
+    missing = [name for name in names if name not in signals]
+    extra = sorted(set(signals) - set(names))
+    if missing or extra:
+        parts = [f"{word} {', '.join(found)}" for word, found in (("missing", missing), ("unknown", extra)) if found]
+        raise TypeError(f"kernel inputs are {', '.join(names)}: " + "; ".join(parts))
+    arrays = [np.asarray(signals[name], dtype=float) for name in names]
+    shapes = {a.shape for a in arrays}  # broadcast_shapes costs 3 us, equal shapes need none
+    shape = next(iter(shapes)) if len(shapes) == 1 else np.broadcast_shapes(*shapes)
+    if len(shape) > 1:
+        raise ValueError(f"keyword inputs must be scalars or 1-D arrays, got shape {shape}")
+    X = np.empty((n, shape[0] if shape else 1))
+    for k, a in enumerate(arrays):
+        X[k] = a
+    return X, shape
+
+
+def triangles_strict(x2, shift, slope, out):
+    """``triangle`` for n stacked rows with ``a < b < c``, in place on numpy arrays, to the bit:
+    ``max(min((x - a) / (b - a), (c - x) / (c - b)), 0)`` (each side is the other's value or
+    above 1 wherever that one applies), with ``(c - x) / (c - b)`` written ``(x - c) / (b - c)``
+    (negating both operands is exact), so both sides are one subtraction and one division over
+    ``x2`` [2n, B], each row's input twice. ``shift`` [2n, 1] is the rows' a then their c,
+    ``slope`` [2n, 1] their b - a then b - c; ``x2`` is overwritten, ``out`` [n, B] written. The
+    numpy interpreter's form, as the compiled loop's."""
+    n = len(x2) // 2
+    np.subtract(x2, shift, out=x2)
+    np.divide(x2, slope, out=x2)
+    np.minimum(x2[:n], x2[n:], out=x2[:n])
+    return np.maximum(x2[:n], 0.0, out=out)
+
+
+def _runs(n, joins):
+    """(start, stop) of consecutive runs over range(n): j extends the run from start where
+    ``joins(start, j)``."""
+    k = 0
+    while k < n:
+        j = k + 1
+        while j < n and joins(k, j):
+            j += 1
+        yield k, j
+        k = j
+
+
 def _gather(W, rows, ws, name):
     """``W[rows]``: a view for a slice, else gathered into the scratch buffer ``name`` (no
     allocation; mode "clip" because "raise" copies through a buffer of its own)."""
@@ -80,25 +146,30 @@ def _gather(W, rows, ws, name):
     return W.take(rows, axis=0, out=ws(name, len(rows), W.shape[1]), mode="clip")
 
 
-def _probor_into(acc, other):
-    """acc <- acc + other - acc * other (probabilistic OR), in place."""
-    prod = acc * other
-    np.add(acc, other, out=acc)
-    np.subtract(acc, prod, out=acc)
+def _probor(a, b, out, prod=None):
+    """out <- a + b - a * b (probabilistic OR; ``out`` may be ``a``), the product into ``prod``."""
+    prod = np.multiply(a, b, out=prod)
+    np.add(a, b, out=out)
+    return np.subtract(out, prod, out=out)
 
 
 class Interpreter:
-    """``Interpreter(tables, integrate)(X, OUT, ws)``: X [n_inputs, B] after the input policies,
-    OUT [n_outputs, B] written, ``ws(name, *shape)`` scratch buffers (a ``Workspace``: fresh
-    megabyte buffers per chunk cost more in page faults than the arithmetic). ``integrate(o, S,
-    out)`` is exact mode's general case (``exact_per_row``) for output ``o`` from its unit
-    strengths S; None where the tables have no such output. Built once per kernel: the
-    constructor turns the tables into the index arrays each call uses."""
+    """``Interpreter(tables, policies, integrate).evaluate(X, ws)`` (or ``.row(values, ws)``):
+    ``policies`` an ``InputPolicies``, ``ws(name, *shape)`` scratch buffers (a ``Workspace``:
+    fresh megabyte buffers per chunk cost more in page faults than the arithmetic).
+    ``integrate(o, S, out)`` is exact mode's general case (``exact_per_row``) for output ``o``
+    from its unit strengths S; None where the tables have no such output. Built once per kernel:
+    the constructor turns the tables into the index arrays each call uses."""
 
-    def __init__(self, t, integrate=None):
-        self.t, self.integrate = t, integrate
+    def __init__(self, t, policies, integrate=None):
+        self.t, self.policies, self.integrate = t, policies, integrate
+        # only far inputs (matlab policy) and shapes past triangles and trapezoids reach inf/0
+        # limits, where numpy would warn about values that stay right; errstate costs 4 us a call
+        curved = {SHAPES[int(s)] for s in t.row_shape} - {"triangle", "trapezoid"}
+        self.errstate = bool(curved) or "matlab" in policies.policies
         codes = [int(c) for c in t.codes]
         self.and_prod, self.or_probor, self.impl_prod, self.aggregation, self.add, self.defuzzifier = codes
+        self.aggregate = (np.maximum, np.add, _probor)[self.aggregation]
         self.n_rows, A, M = len(t.row_input), len(t.atom_row), len(t.node_op)
         self.A, self.n_work = A, A + M
         # membership rows, one stacked call per shape kind (points: one call per row)
@@ -129,58 +200,39 @@ class Interpreter:
         self.negated = np.flatnonzero(t.atom_negated)
         # antecedent nodes: runs of one (level, op), each one stacked operation
         self.groups = []
-        k = 0
-        while k < M:
-            j = k
-            while j < M and t.node_level[j] == t.node_level[k] and t.node_op[j] == t.node_op[k]:
-                j += 1
+        for k, j in _runs(M, lambda k, j: t.node_level[j] == t.node_level[k] and t.node_op[j] == t.node_op[k]):
             op = NODE_OPS[int(t.node_op[k])]
             self.groups.append((A + k, A + j, op, _rows(t.node_a[k:j]), _rows(t.node_b[k:j]) if op != "not" else None))
-            k = j
-        # unit strengths: members padded to the largest unit with the zero row after the work rows
-        U = len(t.unit_members) - 1
-        self.n_units = U
-        sizes = np.diff(t.unit_members)
-        depth = int(sizes.max()) if U else 0
-        index = np.full((depth, U), self.n_work, dtype=np.intp)
-        scale = np.zeros((depth, U, 1))
-        for u in range(U):
-            first, last = t.unit_members[u], t.unit_members[u + 1]
-            index[: last - first, u] = t.member_root[first:last]
-            scale[: last - first, u, 0] = t.member_weight[first:last]
-        self.member_index = index
-        self.member_scale = None if not np.any(scale[index != self.n_work] != 1.0) else scale
-        self.flat = None
-        if not self.and_prod and not self.add and U:
-            self.flat = self._flat(t, A)
+        # unit strengths from their members' roots, and up to SMALL rows from their AND chains
+        self.n_units = len(t.unit_members) - 1
+        self.members = self._unit_form([[(int(r),)] for r in t.member_root])
+        chains = None if self.and_prod or self.add or not self.n_units else _chains(t, A, not self.or_probor)
+        self.flat = None if chains is None else self._unit_form(chains)
+        if self.flat is not None and self.flat[0].size > MAX_CHAIN_CELLS:
+            self.flat = None
         # per output in evaluation order: the method for its kind and what it reads
         self.steps = []
         for o in t.output_order:
             kind, data = self._output(int(o))
             self.steps.append((getattr(self, "_" + kind), int(o), data))
 
-    def _flat(self, t, A):
-        """The small-batch form of the unit strengths: [atom, chain, unit] indices into the atom
-        rows (padding: a row of ones for short chains, a row of zeros for short units) and the
-        weights [chain, unit, 1]; None where the chains are not exact or too many."""
-        chains = _chains(t, A, not self.or_probor)
-        if chains is None:
-            return None
-        per_unit = [
-            [(c, float(t.member_weight[e])) for e in range(t.unit_members[u], t.unit_members[u + 1]) for c in chains[e]]
-            for u in range(self.n_units)
-        ]
-        arity = max(len(c) for slots in per_unit for c, _ in slots)
-        depth = max(len(slots) for slots in per_unit)
-        if arity * depth * self.n_units > MAX_CHAIN_CELLS:
-            return None
-        index = np.full((arity, depth, self.n_units), A, dtype=np.intp)  # row A: zeros
+    def _unit_form(self, chains):
+        """Each unit's strength as the max (or sum) over its members' weighted AND chains of work
+        rows (``chains[member]``: tuples of W rows): [atom, chain, unit] indices into W (padding:
+        the row of ones for short chains, the row of zeros for short units) and the weights
+        [chain, unit, 1], None where all are 1."""
+        t, zero = self.t, self.n_work
+        members = [range(t.unit_members[u], t.unit_members[u + 1]) for u in range(self.n_units)]
+        per_unit = [[(c, float(t.member_weight[e])) for e in unit for c in chains[e]] for unit in members]
+        arity = max((len(c) for slots in per_unit for c, _ in slots), default=1)
+        depth = max((len(slots) for slots in per_unit), default=1)
+        index = np.full((arity, depth, self.n_units), zero, dtype=np.intp)
         scale = np.zeros((depth, self.n_units, 1))
         for u, slots in enumerate(per_unit):
             for k, (c, wt) in enumerate(slots):
-                index[:, k, u] = list(c) + [A + 1] * (arity - len(c))  # row A + 1: ones
+                index[:, k, u] = list(c) + [zero + 1] * (arity - len(c))
                 scale[k, u, 0] = wt
-        return index, None if not np.any(scale[index[0] != A] != 1.0) else scale
+        return index, None if not np.any(scale[index[0] != zero] != 1.0) else scale
 
     def _output(self, o):
         t = self.t
@@ -191,28 +243,21 @@ class Interpreter:
             cover = np.ascontiguousarray(t.cover_unit[o, :, :depth].T)
             mu = np.ascontiguousarray(t.cover_mu[o, :, :depth].T).reshape(depth, -1, 1)
             grid = t.grid[o].copy()
-            runs, k, S = [], 0, len(grid)
-            while k < S:  # runs of samples covered by the same units, each unit's memberships a column
-                j = k + 1
-                while j < S and np.array_equal(t.cover_unit[o, j], t.cover_unit[o, k]):
-                    j += 1
+            runs = []  # runs of samples covered by the same units, each unit's memberships a column
+            for k, j in _runs(len(grid), lambda k, j: np.array_equal(t.cover_unit[o, j], t.cover_unit[o, k])):
                 units = [int(u) for u in t.cover_unit[o, k] if u != self.n_units]
-                mus = [t.cover_mu[o, k:j, d].reshape(-1, 1).copy() for d in range(len(units))]
-                runs.append((k, j, units, mus))
-                k = j
+                runs.append((k, j, units, [t.cover_mu[o, k:j, d].reshape(-1, 1).copy() for d in range(len(units))]))
             return kind, (cover, mu, grid, np.stack([grid, np.ones_like(grid)]), runs)
         if kind == "sugeno":
             return kind, (units, t.unit_level_coef[units], t.unit_level_const[units].reshape(-1, 1))
         if kind == "bands":
             n = units.stop - units.start
             p0, p1 = int(t.output_pairs[o]), int(t.output_pairs[o + 1])
-            pairs, k = [], p0
-            while k < p1:  # one stacked minimum per run of pairs that reads no pair of the run
-                j = k + 1
-                while j < p1 and t.pair_left[j] < n + k - p0 and t.pair_right[j] < n + k - p0:
-                    j += 1
-                pairs.append((n + k - p0, n + j - p0, _rows(t.pair_left[k:j]), _rows(t.pair_right[k:j])))
-                k = j
+            left, right = t.pair_left[p0:p1], t.pair_right[p0:p1]
+            pairs = [  # one stacked minimum per run of pairs that reads no pair of the run
+                (n + k, n + j, _rows(left[k:j]), _rows(right[k:j]))
+                for k, j in _runs(p1 - p0, lambda k, j: left[j] < n + k and right[j] < n + k)
+            ]
             b0, b1 = int(t.output_bands[o]), int(t.output_bands[o + 1])
             nb = b1 - b0
             coef = t.band_coef[b0:b1]
@@ -236,22 +281,18 @@ class Interpreter:
         return kind, units
 
     def _kit(self, B):
-        """The buffers a call of B rows uses on every path but the DAG's and the closed forms',
-        with their constant rows written: made once per workspace and width, since one
+        """The buffers a call of B rows uses but for the DAG's and the closed forms' scratch, with
+        their constant rows written: made once per workspace and width, since one
         ``ws(name, ...)`` lookup costs as much as a small numpy call."""
-        flat = self.flat if B <= SMALL else None
-        if flat is None:
-            W = np.empty((self.n_work + 1, B))  # atoms, antecedent nodes, then a zero row
-            W[self.n_work] = 0.0
-        else:
-            W = np.empty((self.A + 2, B))  # atoms, then a row of zeros and a row of ones
-            W[self.A] = 0.0
-            W[self.A + 1] = 1.0
+        form = self.flat if B <= SMALL and self.flat is not None else self.members
+        W = np.empty((self.n_work + 2, B))  # atoms, antecedent nodes, then a row of zeros and one of ones
+        W[self.n_work :] = [[0.0], [1.0]]
         strength = np.empty((self.n_units + 1, B))  # unit strengths, then a zero row (the covers' padding)
         strength[self.n_units] = 0.0
         MU = W if self.plain else np.empty((self.n_rows, B))
+        FA = np.empty(form[0].shape + (B,))  # [atom, chain, unit, B]
         kit = {
-            "flat": flat,
+            "form": form,
             "W": W,
             "MU": MU,
             "S:U": strength[: self.n_units],
@@ -260,12 +301,11 @@ class Interpreter:
             "S": strength,
             "X": np.empty((len(self.t.input_lo), B)),  # for ``row``
             "OUT": np.empty((len(self.t.output_kind), B)),
-        }
-        if flat is not None:
-            kit["FA"] = np.empty(flat[0].shape + (B,))  # [atom, chain, unit, B]
-            kit["FF"] = np.empty(flat[0].shape[1:] + (B,))
+            "FA": FA,
+            "F": FA[0] if len(FA) == 1 else np.empty(FA.shape[1:]),  # [chain, unit, B]
             # short chains: the minimum as binary calls over these views (a reduce costs 3 of them)
-            kit["FA:atoms"] = tuple(kit["FA"]) if len(kit["FA"]) <= SHORT_CHAIN else None
+            "FA:atoms": tuple(FA) if 1 < len(FA) <= SHORT_CHAIN else None,
+        }
         for _, o, data in self.steps:
             if OUTPUT_KINDS[int(self.t.output_kind[o])] == "grid":
                 cover, grid = data[0], data[2]
@@ -275,21 +315,41 @@ class Interpreter:
                 kit[o] = (np.empty((len(grid), B)), H, np.empty((2, B)), None if H is None else tuple(H))
         return kit
 
-    def row(self, xs, ws):
-        """One row of floats (after the input policies) -> a list of floats, one per output:
-        ``self(X, OUT, ws)`` on a one-row X held in the workspace."""
-        kit = ws.kit(self, 1, self._kit)
+    def evaluate(self, X, ws):
+        """X [n_inputs, B] as given -> [B] for one output, else [B, n_outputs]: the input
+        policies (raising ``InputError``), then ``CHUNK`` rows a call; the nan policy's rows NaN."""
+        B, n_out = X.shape[1], len(self.t.output_kind)
+        result = np.empty((B, n_out)) if n_out > 1 else np.empty(B)
+        OUT = result.T if n_out > 1 else result.reshape(1, B)
+        Xc, blank = self.policies.apply(NUMPY, X)
+        for start in range(0, B, CHUNK):
+            stop = start + CHUNK
+            self._quiet(Xc[:, start:stop], OUT[:, start:stop], ws, ws.kit(min(B - start, CHUNK), self._kit))
+        if blank is not None:
+            OUT[:, blank] = np.nan
+        return result
+
+    def row(self, values, ws):
+        """One row of floats -> a list of floats, one per output, the policies applied on floats
+        (``InputPolicies.row``); None where the array form must answer."""
+        xs = self.policies.row(values)
+        if xs is None:
+            return None
+        kit = ws.kit(1, self._kit)
         X, OUT = kit["X"], kit["OUT"]
         X[:, 0] = xs
-        self._evaluate(X, OUT, ws, kit)
+        self._quiet(X, OUT, ws, kit)
         return OUT.ravel().tolist()
 
-    def __call__(self, X, OUT, ws):
-        return self._evaluate(X, OUT, ws, ws.kit(self, X.shape[1], self._kit))
+    def _quiet(self, X, OUT, ws, kit):
+        if not self.errstate:
+            return self._evaluate(X, OUT, ws, kit)
+        with np.errstate(all="ignore"):
+            return self._evaluate(X, OUT, ws, kit)
 
     def _evaluate(self, X, OUT, ws, kit):
         B = X.shape[1]
-        flat, W, MU, strength = kit["flat"], kit["W"], kit["MU"], kit["S"]
+        W, MU, strength = kit["W"], kit["MU"], kit["S"]
         if self.triangles is not None:
             rows, inputs, shift, slope = self.triangles
             x2 = X.take(inputs, axis=0, out=kit["LR"], mode="clip")
@@ -308,29 +368,26 @@ class Interpreter:
             if len(self.negated):
                 V[self.negated] = 1.0 - V[self.negated]
             W[: self.A] = V
-        if flat is not None:
-            index, scale = flat
-            FA, F, atoms = kit["FA"], kit["FF"], kit["FA:atoms"]
-            W.take(index, axis=0, out=FA, mode="clip")
-            if atoms is None:
-                np.minimum.reduce(FA, axis=0, out=F)
-            elif len(atoms) == 1:
-                F[...] = atoms[0]
-            else:
-                np.minimum(atoms[0], atoms[1], out=F)
-                for more in atoms[2:]:
-                    np.minimum(F, more, out=F)
-            if scale is not None:
-                np.multiply(F, scale, out=F)
-            np.maximum.reduce(F, axis=0, out=kit["S:U"])
-        else:
-            self._dag(W, strength, B, ws)
+        index, scale = kit["form"]
+        if index is self.members[0]:
+            self._nodes(W, B, ws)
+        FA, F, atoms = kit["FA"], kit["F"], kit["FA:atoms"]
+        W.take(index, axis=0, out=FA, mode="clip")
+        if atoms is not None:
+            np.minimum(atoms[0], atoms[1], out=F)
+            for more in atoms[2:]:
+                np.minimum(F, more, out=F)
+        elif len(FA) > 1:
+            np.minimum.reduce(FA, axis=0, out=F)
+        if scale is not None:
+            np.multiply(F, scale, out=F)
+        (np.add if self.add else np.maximum).reduce(F, axis=0, out=kit["S:U"])
         for step, o, data in self.steps:
             step(o, data, X, OUT, strength, ws, kit)
         return OUT
 
-    def _dag(self, W, strength, B, ws):
-        """Antecedent nodes level by level, then each unit's strength from its members."""
+    def _nodes(self, W, B, ws):
+        """Antecedent nodes level by level (the chains' form has none)."""
         for start, stop, op, a, b in self.groups:
             dst = W[start:stop]
             left = _gather(W, a, ws, "G0")
@@ -341,21 +398,11 @@ class Interpreter:
             if op == "max" or (op == "or" and not self.or_probor):
                 np.maximum(left, right, out=dst)
             elif op == "or":
-                product = np.multiply(left, right, out=ws("T", stop - start, B))
-                np.add(left, right, out=dst)
-                np.subtract(dst, product, out=dst)
+                _probor(left, right, dst, ws("T", stop - start, B))
             elif self.and_prod:
                 np.multiply(left, right, out=dst)
             else:
                 np.minimum(left, right, out=dst)
-        if len(self.member_index) == 1 and self.member_scale is None:
-            W.take(self.member_index[0], axis=0, out=strength[: self.n_units], mode="clip")
-        elif self.n_units:
-            F = ws("F", *self.member_index.shape, B)  # [member slot, unit, B]
-            W.take(self.member_index, axis=0, out=F, mode="clip")
-            if self.member_scale is not None:
-                np.multiply(F, self.member_scale, out=F)
-            (np.add if self.add else np.maximum).reduce(F, axis=0, out=strength[: self.n_units])
 
     def _constant(self, o, units, X, OUT, strength, ws, kit):
         OUT[o] = self.t.no_fire[o]
@@ -373,15 +420,25 @@ class Interpreter:
         if name != "centroid":
             MATLAB_DEFUZZIFIERS[name](AGG, grid, self.t.no_fire[o], OUT[o])
             return
-        if B == 1:  # one product, and the division on floats
-            num, den = np.matmul(grid_ones, AGG, out=ND).ravel().tolist()
-            OUT[o, 0] = num / den if den > 0.0 else self.t.no_fire[o]
+        if B == 1:
+            np.matmul(grid_ones, AGG, out=ND)
+        else:  # two matrix-vector products beat one [2, S] @ [S, B] and a column sum
+            np.matmul(grid, AGG, out=ND[0])
+            np.matmul(grid_ones[1], AGG, out=ND[1])
+        self._centroid(ND, o, OUT)
+
+    def _centroid(self, ND, o, OUT, center=None):
+        """OUT[o] <- moment / area (+ ``center``) from ND [moment, area], or the no-fire value
+        where the area is 0; one row on floats (a division on floats beats three calls)."""
+        if OUT.shape[1] == 1:
+            num, den = ND.ravel().tolist()
+            OUT[o, 0] = (num / den if center is None else num / den + center) if den > 0.0 else self.t.no_fire[o]
             return
-        # two matrix-vector products beat one [2, S] @ [S, B] and a column sum
-        np.matmul(grid, AGG, out=ND[0])
-        np.matmul(grid_ones[1], AGG, out=ND[1])
         OUT[o] = self.t.no_fire[o]
-        np.divide(ND[0], ND[1], out=OUT[o], where=ND[1] > 0.0)
+        fired = ND[1] > 0.0
+        np.divide(ND[0], ND[1], out=OUT[o], where=fired)
+        if center is not None:
+            np.add(OUT[o], center, out=OUT[o], where=fired)
 
     def _grid_runs(self, runs, strength, AGG, implication, ws):
         """The output set run by run: one broadcast operation per covering unit, no gather."""
@@ -395,10 +452,7 @@ class Interpreter:
             for u, m in zip(units[1:], mus[1:]):
                 other = T[: stop - start]
                 implication(strength[u : u + 1], m, out=other)
-                if self.aggregation == 2:
-                    _probor_into(AGG[start:stop], other)
-                else:
-                    (np.add if self.aggregation == 1 else np.maximum)(AGG[start:stop], other, out=AGG[start:stop])
+                self.aggregate(AGG[start:stop], other, out=AGG[start:stop])
 
     def _grid_cover(self, cover, mu, strength, H, H_units, AGG, implication):
         """The output set at every sample at once: the covering units' strengths gathered into
@@ -407,14 +461,12 @@ class Interpreter:
         implication(H, mu, out=H)
         if len(H) == 1:
             AGG[...] = H[0]
-        elif self.aggregation == 2:
-            AGG[...] = H[0]
-            for d in range(1, len(H)):
-                _probor_into(AGG, H[d])
-        elif len(H) == 2:  # one binary call costs a third of a reduce's
-            (np.add if self.aggregation == 1 else np.maximum)(H_units[0], H_units[1], out=AGG)
+        elif len(H) == 2 or self.aggregation == 2:  # a binary call costs a third of a reduce's
+            self.aggregate(H_units[0], H_units[1], out=AGG)
+            for more in H_units[2:]:
+                self.aggregate(AGG, more, out=AGG)
         else:
-            (np.add if self.aggregation == 1 else np.maximum).reduce(H, axis=0, out=AGG)
+            self.aggregate.reduce(H, axis=0, out=AGG)
 
     def _sugeno(self, o, data, X, OUT, strength, ws, kit):
         units, coef, const = data
@@ -455,15 +507,7 @@ class Interpreter:
             np.multiply(v, v, out=P[nb : 2 * nb])
         if degree >= 3:
             np.multiply(P[nb : 2 * nb], v, out=P[2 * nb :])
-        ND = np.matmul(coef, P, out=ws("ND", 2, B))  # [moment about the centre, area]
-        if B == 1:  # the division on floats
-            num, den = ND.ravel().tolist()
-            OUT[o, 0] = num / den + center if den > 0.0 else self.t.no_fire[o]
-            return
-        OUT[o] = self.t.no_fire[o]
-        fired = ND[1] > 0.0
-        np.divide(ND[0], ND[1], out=OUT[o], where=fired)
-        np.add(OUT[o], center, out=OUT[o], where=fired)
+        self._centroid(np.matmul(coef, P, out=ws("ND", 2, B)), o, OUT, center)  # [moment about the centre, area]
 
     def _rows(self, o, units, X, OUT, strength, ws, kit):
         if self.integrate is None:
