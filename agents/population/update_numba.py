@@ -180,13 +180,15 @@ def _clip_norm(grad, start, stop, clip, eps, one):
 
 
 @_jit
-def _adam(param, grad, m, v, step, lr, beta1, beta2, eps, one):
-    """torch's fused Adam arithmetic, ``step`` counting this one."""
+def _adam(param, grad, m, v, step, lr, beta1, beta2, eps):
+    """torch's fused Adam arithmetic, ``step`` counting this one, in the parameters' dtype (as
+    torch's CPU kernel for float32): the constants pass through an array of that dtype, since
+    numba widens float32 * float64 to float64, and the loop in float64 ran 2-3x slower."""
     bias_correction1 = 1.0 - beta1**step
-    bias_correction2_sqrt = np.sqrt(1.0 - beta2**step)
-    step_size = one * (lr / bias_correction1)
-    correction = one * bias_correction2_sqrt
-    b1, b2, w1, w2, e = one * beta1, one * beta2, one * (1.0 - beta1), one * (1.0 - beta2), one * eps
+    c = np.empty(7, dtype=param.dtype)
+    c[0], c[1], c[2], c[3] = lr / bias_correction1, np.sqrt(1.0 - beta2**step), beta1, beta2
+    c[4], c[5], c[6] = 1.0 - beta1, 1.0 - beta2, eps
+    step_size, correction, b1, b2, w1, w2, e = c[0], c[1], c[2], c[3], c[4], c[5], c[6]
     for j in range(param.size):
         g = grad[j]
         m[j] = m[j] * b1 + g * w1
@@ -229,7 +231,7 @@ def update(
         _backward(critic, grad, critic_layers, cache, inject, a, d_q, True, 0)
         _regularise(grad, critic, critic_segments, hyper[k, L2], hyper[k, CLIP], per_parameter, hyper[k, NORM_EPS], one)
         critic_steps[k] += 1
-        _adam(critic, grad, critic_m[k], critic_v[k], critic_steps[k], adam[k, CRITIC_LR], beta1, beta2, eps, one)
+        _adam(critic, grad, critic_m[k], critic_v[k], critic_steps[k], adam[k, CRITIC_LR], beta1, beta2, eps)
 
         # actor: maximise mean Q(s, mu(s)) through the critic just updated
         actor_cache = _forward(actor, actor_layers, s, no_action, s, True)
@@ -260,7 +262,7 @@ def update(
         _backward(actor, grad, actor_layers, actor_cache, no_action, s, d_mu, True, 0)
         _regularise(grad, actor, actor_segments, hyper[k, L2], hyper[k, CLIP], per_parameter, hyper[k, NORM_EPS], one)
         actor_steps[k] += 1
-        _adam(actor, grad, actor_m[k], actor_v[k], actor_steps[k], adam[k, ACTOR_LR], beta1, beta2, eps, one)
+        _adam(actor, grad, actor_m[k], actor_v[k], actor_steps[k], adam[k, ACTOR_LR], beta1, beta2, eps)
 
         # targets: theta' <- theta' + tau (theta - theta'), as torch's lerp for tau < 0.5
         tau = hyper[k, TAU]
