@@ -6,8 +6,8 @@ constant outputs.
 
 The loop takes the tables as one int64 and one float64 array (``pack``): one argument costs
 about 0.15 us in numba's dispatcher, and the simulator calls the one-row function every step.
-Where each table sits in them is named below (``HEAD``, ``INT_AT``, ``FLOAT_AT``), never a bare
-offset: the header of ``ints`` holds the sizes, then each table's offset.
+The header of ``ints`` says where each ``Tables`` field starts and stops, in ``ints`` or in
+``floats`` by its dtype; ``FIELD`` names its index.
 """
 
 from __future__ import annotations
@@ -17,55 +17,17 @@ import math
 import numba
 import numpy as np
 
-from fuzzyc.compiler.lowered import BANDS, BLOCK, CONSTANT, DEFUZZIFIERS, SUGENO
+from fuzzyc.compiler.lowered import BANDS, BLOCK, CONSTANT, DEFUZZIFIERS, SUGENO, Tables
 
 # error_model="numpy": a float division by zero gives inf/NaN as numpy does, never an exception
 # (the shapes branch on their parameters so that none happens in range anyway).
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
-# The header of ``ints``: sizes first, then where each table starts (in ``ints`` for integer
-# tables, in ``floats`` for float ones). Module constants: numba compiles them in as literals.
-N_IN, N_ROWS, N_ATOMS, N_NODES, N_UNITS, N_MEMBERS, N_SAMPLES, COVER_DEPTH, N_OUT, N_PAIRS, N_BANDS = range(11)
-AT_ROW_INPUT, AT_ROW_SHAPE, AT_ATOM_ROW, AT_ATOM_NEGATED, AT_NODE_OP, AT_NODE_A, AT_NODE_B = range(11, 18)
-AT_CODES, AT_OUTPUT_UNITS, AT_UNIT_MEMBERS, AT_MEMBER_ROOT, AT_COVER_UNIT, AT_OUTPUT_KIND = range(18, 24)
-AT_OUTPUT_PAIRS, AT_PAIR_LEFT, AT_PAIR_RIGHT, AT_OUTPUT_BANDS, AT_BAND_SUBSET = range(24, 29)
-AT_ROW_PARAMS, AT_ATOM_POWER, AT_MEMBER_WEIGHT, AT_COVER_MU, AT_GRID, AT_NO_FIRE = range(29, 35)
-AT_LEVEL_COEF, AT_LEVEL_CONST, AT_BAND_H0, AT_BAND_WIDTH, AT_BAND_COEF, AT_BAND_CENTER = range(35, 41)
-HEADER = 41
-INT_AT = (
-    (AT_ROW_INPUT, "row_input"),
-    (AT_ROW_SHAPE, "row_shape"),
-    (AT_ATOM_ROW, "atom_row"),
-    (AT_ATOM_NEGATED, "atom_negated"),
-    (AT_NODE_OP, "node_op"),
-    (AT_NODE_A, "node_a"),
-    (AT_NODE_B, "node_b"),
-    (AT_CODES, "codes"),
-    (AT_OUTPUT_UNITS, "output_units"),
-    (AT_UNIT_MEMBERS, "unit_members"),
-    (AT_MEMBER_ROOT, "member_root"),
-    (AT_COVER_UNIT, "cover_unit"),
-    (AT_OUTPUT_KIND, "output_kind"),
-    (AT_OUTPUT_PAIRS, "output_pairs"),
-    (AT_PAIR_LEFT, "pair_left"),
-    (AT_PAIR_RIGHT, "pair_right"),
-    (AT_OUTPUT_BANDS, "output_bands"),
-    (AT_BAND_SUBSET, "band_subset"),
-)
-FLOAT_AT = (
-    (AT_ROW_PARAMS, "row_params"),
-    (AT_ATOM_POWER, "atom_power"),
-    (AT_MEMBER_WEIGHT, "member_weight"),
-    (AT_COVER_MU, "cover_mu"),
-    (AT_GRID, "grid"),
-    (AT_NO_FIRE, "no_fire"),
-    (AT_LEVEL_COEF, "unit_level_coef"),
-    (AT_LEVEL_CONST, "unit_level_const"),
-    (AT_BAND_H0, "band_h0"),
-    (AT_BAND_WIDTH, "band_width"),
-    (AT_BAND_COEF, "band_coef"),
-    (AT_BAND_CENTER, "band_center"),
-)
+# The header of ``ints``: the sizes ``evaluate`` reshapes by, then (start, stop) of each field.
+N_IN, N_SAMPLES, COVER_DEPTH = range(3)
+HEAD = 3
+FIELD = Tables(*range(len(Tables._fields)))
+"""Each field's index: numba compiles ``FIELD.grid`` in as a literal."""
 # ``Tables.codes``, in this order (``lowered.tables`` writes them)
 AND_PROD, OR_PROBOR, IMPL_PROD, AGG_KIND, COMBINE_ADD, DEFUZZ = range(6)
 WTSUM = DEFUZZIFIERS.index("wtsum")
@@ -74,37 +36,17 @@ WTSUM = DEFUZZIFIERS.index("wtsum")
 def pack(t, lo, hi) -> tuple[np.ndarray, np.ndarray]:
     """The tables as (ints, floats) in the layout above; ``floats`` starts with the inputs'
     clip bounds ``lo`` then ``hi`` (+-inf for none)."""
-    sizes = [
-        len(lo),
-        len(t.row_input),
-        len(t.atom_row),
-        len(t.node_op),
-        len(t.unit_members) - 1,
-        len(t.member_root),
-        t.grid.shape[1],
-        t.cover_unit.shape[2],
-        len(t.no_fire),
-        len(t.pair_left),
-        len(t.band_subset),
-    ]
-    header = np.zeros(HEADER, dtype=np.int64)
-    header[: len(sizes)] = sizes
-    ints, at = [header], HEADER
-    for slot, name in INT_AT:
-        a = np.ravel(getattr(t, name))
-        header[slot] = at
-        ints.append(a)
-        at += len(a)
-    floats, at = [np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)], 2 * len(lo)
-    for slot, name in FLOAT_AT:
-        a = np.ravel(getattr(t, name))
-        header[slot] = at
-        floats.append(a)
-        at += len(a)
-    return (
-        np.ascontiguousarray(np.concatenate(ints), dtype=np.int64),
-        np.ascontiguousarray(np.concatenate(floats), dtype=np.float64),
-    )
+    header = np.zeros(HEAD + 2 * len(t), dtype=np.int64)
+    header[N_IN], header[N_SAMPLES], header[COVER_DEPTH] = len(lo), t.grid.shape[1], t.cover_unit.shape[2]
+    parts = {"i": [header], "f": [np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)]}
+    at = {"i": len(header), "f": 2 * len(lo)}
+    for k, table in enumerate(t):
+        a = np.ravel(table)
+        header[HEAD + 2 * k] = at[a.dtype.kind]
+        at[a.dtype.kind] += len(a)
+        header[HEAD + 2 * k + 1] = at[a.dtype.kind]
+        parts[a.dtype.kind].append(a)
+    return np.concatenate(parts["i"]), np.concatenate(parts["f"])
 
 
 def scratch_size(t, n_inputs: int) -> int:
@@ -117,6 +59,29 @@ def row_work_size(t, n_inputs: int) -> int:
     """Doubles of work space ``evaluate_row`` needs."""
     A, M, U, S, P = len(t.atom_row), len(t.node_op), len(t.unit_members) - 1, t.grid.shape[1], len(t.pair_left)
     return n_inputs + len(t.row_input) + A + M + U + 1 + S + U + P
+
+
+@_jit
+def _at(ints, field):
+    """Where field ``field`` (a ``FIELD``) starts, in ``ints`` or ``floats``."""
+    return ints[HEAD + 2 * field]
+
+
+@_jit
+def _size(ints, field):
+    return ints[HEAD + 2 * field + 1] - ints[HEAD + 2 * field]
+
+
+@_jit
+def _table(a, ints, field):
+    """Field ``field`` (a ``FIELD``) of ``a``, ``ints`` or ``floats``, flat."""
+    return a[ints[HEAD + 2 * field] : ints[HEAD + 2 * field + 1]]
+
+
+@_jit
+def _block_rows(scratch, at, k):
+    """``k`` rows of a block, from ``scratch[at]`` on, and where the next part starts."""
+    return scratch[at : at + k * BLOCK].reshape((k, BLOCK)), at + k * BLOCK
 
 
 @_jit
@@ -355,59 +320,40 @@ def evaluate(X, OUT, ints, floats, scratch):
     for none); OUT [n_outputs, B] written; ``ints``/``floats`` are ``pack``'s tables,
     ``scratch`` at least ``scratch_size`` doubles. Returns -1, or the first row with a
     NaN input (OUT is then incomplete: the caller raises)."""
-    n_in, R, A, M, U = ints[N_IN], ints[N_ROWS], ints[N_ATOMS], ints[N_NODES], ints[N_UNITS]
-    E, S, D, n_out = ints[N_MEMBERS], ints[N_SAMPLES], ints[COVER_DEPTH], ints[N_OUT]
-    row_input = ints[ints[AT_ROW_INPUT] : ints[AT_ROW_INPUT] + R]
-    row_shape = ints[ints[AT_ROW_SHAPE] : ints[AT_ROW_SHAPE] + R]
-    atom_row = ints[ints[AT_ATOM_ROW] : ints[AT_ATOM_ROW] + A]
-    atom_negated = ints[ints[AT_ATOM_NEGATED] : ints[AT_ATOM_NEGATED] + A]
-    node_op = ints[ints[AT_NODE_OP] : ints[AT_NODE_OP] + M]
-    node_a = ints[ints[AT_NODE_A] : ints[AT_NODE_A] + M]
-    node_b = ints[ints[AT_NODE_B] : ints[AT_NODE_B] + M]
-    codes = ints[ints[AT_CODES] : ints[AT_CODES] + 6]
-    P, NB = ints[N_PAIRS], ints[N_BANDS]
-    unit_members = ints[ints[AT_UNIT_MEMBERS] : ints[AT_UNIT_MEMBERS] + U + 1]
-    output_units = ints[ints[AT_OUTPUT_UNITS] : ints[AT_OUTPUT_UNITS] + n_out + 1]
-    output_kind = ints[ints[AT_OUTPUT_KIND] : ints[AT_OUTPUT_KIND] + n_out]
-    output_pairs = ints[ints[AT_OUTPUT_PAIRS] : ints[AT_OUTPUT_PAIRS] + n_out + 1]
-    pair_left = ints[ints[AT_PAIR_LEFT] : ints[AT_PAIR_LEFT] + P]
-    pair_right = ints[ints[AT_PAIR_RIGHT] : ints[AT_PAIR_RIGHT] + P]
-    output_bands = ints[ints[AT_OUTPUT_BANDS] : ints[AT_OUTPUT_BANDS] + n_out + 1]
-    band_subset = ints[ints[AT_BAND_SUBSET] : ints[AT_BAND_SUBSET] + NB]
-    member_root = ints[ints[AT_MEMBER_ROOT] : ints[AT_MEMBER_ROOT] + E]
-    cover_unit = ints[ints[AT_COVER_UNIT] : ints[AT_COVER_UNIT] + n_out * S * D].reshape((n_out, S, D))
+    n_in, S, D = ints[N_IN], ints[N_SAMPLES], ints[COVER_DEPTH]
+    row_input, row_shape = _table(ints, ints, FIELD.row_input), _table(ints, ints, FIELD.row_shape)
+    atom_row, atom_negated = _table(ints, ints, FIELD.atom_row), _table(ints, ints, FIELD.atom_negated)
+    node_op, node_a = _table(ints, ints, FIELD.node_op), _table(ints, ints, FIELD.node_a)
+    node_b, codes = _table(ints, ints, FIELD.node_b), _table(ints, ints, FIELD.codes)
+    unit_members = _table(ints, ints, FIELD.unit_members)
+    output_units, output_kind = _table(ints, ints, FIELD.output_units), _table(ints, ints, FIELD.output_kind)
+    output_pairs, output_bands = _table(ints, ints, FIELD.output_pairs), _table(ints, ints, FIELD.output_bands)
+    pair_left, pair_right = _table(ints, ints, FIELD.pair_left), _table(ints, ints, FIELD.pair_right)
+    band_subset, member_root = _table(ints, ints, FIELD.band_subset), _table(ints, ints, FIELD.member_root)
+    R, A, M, U = len(row_input), len(atom_row), len(node_op), len(unit_members) - 1
+    P, n_out = len(pair_left), len(output_kind)
+    cover_unit = _table(ints, ints, FIELD.cover_unit).reshape((n_out, S, D))
     lo, hi = floats[0:n_in], floats[n_in : 2 * n_in]
-    row_params = floats[ints[AT_ROW_PARAMS] : ints[AT_ROW_PARAMS] + 4 * R].reshape((R, 4))
-    atom_power = floats[ints[AT_ATOM_POWER] : ints[AT_ATOM_POWER] + A]
-    member_weight = floats[ints[AT_MEMBER_WEIGHT] : ints[AT_MEMBER_WEIGHT] + E]
-    cover_mu = floats[ints[AT_COVER_MU] : ints[AT_COVER_MU] + n_out * S * D].reshape((n_out, S, D))
-    grid = floats[ints[AT_GRID] : ints[AT_GRID] + n_out * S].reshape((n_out, S))
-    no_fire = floats[ints[AT_NO_FIRE] : ints[AT_NO_FIRE] + n_out]
-    level_coef = floats[ints[AT_LEVEL_COEF] : ints[AT_LEVEL_COEF] + U * n_in].reshape((U, n_in))
-    level_const = floats[ints[AT_LEVEL_CONST] : ints[AT_LEVEL_CONST] + U]
-    band_h0 = floats[ints[AT_BAND_H0] : ints[AT_BAND_H0] + NB]
-    band_width = floats[ints[AT_BAND_WIDTH] : ints[AT_BAND_WIDTH] + NB]
-    band_coef = floats[ints[AT_BAND_COEF] : ints[AT_BAND_COEF] + NB * 6].reshape((NB, 2, 3))
-    band_center = floats[ints[AT_BAND_CENTER] : ints[AT_BAND_CENTER] + n_out]
-    at = 0
-    x = scratch[at : at + n_in * BLOCK].reshape((n_in, BLOCK))
-    at += n_in * BLOCK
-    mu = scratch[at : at + R * BLOCK].reshape((R, BLOCK))
-    at += R * BLOCK
-    W = scratch[at : at + (A + M) * BLOCK].reshape((A + M, BLOCK))
-    at += (A + M) * BLOCK
-    # row U stays zero (the covers' padding), row U + 1 is the spare for combining members
-    strength = scratch[at : at + (U + 2) * BLOCK].reshape((U + 2, BLOCK))
-    strength[U, :] = 0.0
-    at += (U + 2) * BLOCK
-    agg = scratch[at : at + S * BLOCK].reshape((S, BLOCK))
-    at += S * BLOCK
-    num = scratch[at : at + BLOCK]
-    den = scratch[at + BLOCK : at + 2 * BLOCK]
-    one = scratch[at + 2 * BLOCK : at + 2 * BLOCK + S]
-    at += 2 * BLOCK + S
-    sub = scratch[at : at + (U + P) * BLOCK].reshape((U + P, BLOCK))  # exact mode's subset strengths
+    row_params = _table(floats, ints, FIELD.row_params).reshape((R, 4))
+    atom_power, member_weight = _table(floats, ints, FIELD.atom_power), _table(floats, ints, FIELD.member_weight)
+    cover_mu = _table(floats, ints, FIELD.cover_mu).reshape((n_out, S, D))
+    grid, no_fire = _table(floats, ints, FIELD.grid).reshape((n_out, S)), _table(floats, ints, FIELD.no_fire)
+    level_coef = _table(floats, ints, FIELD.unit_level_coef).reshape((U, n_in))
+    level_const = _table(floats, ints, FIELD.unit_level_const)
+    band_h0, band_width = _table(floats, ints, FIELD.band_h0), _table(floats, ints, FIELD.band_width)
+    band_coef = _table(floats, ints, FIELD.band_coef).reshape((len(band_h0), 2, 3))
+    band_center = _table(floats, ints, FIELD.band_center)
     B = X.shape[1]
+    x, at = _block_rows(scratch, 0, n_in)
+    mu, at = _block_rows(scratch, at, R)
+    W, at = _block_rows(scratch, at, A + M)
+    # row U stays zero (the covers' padding), row U + 1 is the spare for combining members
+    strength, at = _block_rows(scratch, at, U + 2)
+    strength[U, :] = 0.0
+    agg, at = _block_rows(scratch, at, S)
+    sub, at = _block_rows(scratch, at, U + P)  # exact mode's subset strengths
+    num, den = scratch[at : at + BLOCK], scratch[at + BLOCK : at + 2 * BLOCK]
+    one = scratch[at + 2 * BLOCK : at + 2 * BLOCK + S]
     and_prod, or_probor, impl_prod = codes[AND_PROD], codes[OR_PROBOR], codes[IMPL_PROD]
     agg_kind, combine_add, defuzz = codes[AGG_KIND], codes[COMBINE_ADD], codes[DEFUZZ]
     for start in range(0, B, BLOCK):
@@ -548,38 +494,28 @@ def evaluate(X, OUT, ints, floats, scratch):
 @_jit
 def evaluate_row(values, ints, floats, work, out):
     """One row, the values a tuple of floats, into ``out`` [n_outputs]: the arithmetic of
-    ``evaluate`` for one row, with every table read at its offset (no slices, so no array
-    objects: the simulator calls this once per step for one robot). ``work`` has at least
+    ``evaluate`` for one row, every table read at its offset (no slices, so no array objects:
+    the simulator calls this once per step for one robot). ``work`` has at least
     ``row_work_size`` doubles. Returns -1, or 0 if a value is NaN."""
-    n_in, R, A, M, U = ints[N_IN], ints[N_ROWS], ints[N_ATOMS], ints[N_NODES], ints[N_UNITS]
-    S, D, n_out = ints[N_SAMPLES], ints[COVER_DEPTH], ints[N_OUT]
-    i_row_input, i_row_shape, i_atom_row, i_atom_neg = (
-        ints[AT_ROW_INPUT],
-        ints[AT_ROW_SHAPE],
-        ints[AT_ATOM_ROW],
-        ints[AT_ATOM_NEGATED],
-    )
-    i_op, i_a, i_b, i_codes = ints[AT_NODE_OP], ints[AT_NODE_A], ints[AT_NODE_B], ints[AT_CODES]
-    i_members, i_root, i_cover = ints[AT_UNIT_MEMBERS], ints[AT_MEMBER_ROOT], ints[AT_COVER_UNIT]
-    f_params, f_power, f_weight = ints[AT_ROW_PARAMS], ints[AT_ATOM_POWER], ints[AT_MEMBER_WEIGHT]
-    f_cover, f_grid, f_no_fire = ints[AT_COVER_MU], ints[AT_GRID], ints[AT_NO_FIRE]
-    i_units, i_kind, i_out_pairs, i_left, i_right = (
-        ints[AT_OUTPUT_UNITS],
-        ints[AT_OUTPUT_KIND],
-        ints[AT_OUTPUT_PAIRS],
-        ints[AT_PAIR_LEFT],
-        ints[AT_PAIR_RIGHT],
-    )
-    i_out_bands, i_band_subset = ints[AT_OUTPUT_BANDS], ints[AT_BAND_SUBSET]
-    f_level_coef, f_level_const, f_h0, f_width = (
-        ints[AT_LEVEL_COEF],
-        ints[AT_LEVEL_CONST],
-        ints[AT_BAND_H0],
-        ints[AT_BAND_WIDTH],
-    )
-    f_band_coef, f_center = ints[AT_BAND_COEF], ints[AT_BAND_CENTER]
-    and_prod, or_probor, impl_prod = ints[i_codes + AND_PROD], ints[i_codes + OR_PROBOR], ints[i_codes + IMPL_PROD]
-    agg_kind, combine_add, defuzz = ints[i_codes + AGG_KIND], ints[i_codes + COMBINE_ADD], ints[i_codes + DEFUZZ]
+    n_in, S, D = ints[N_IN], ints[N_SAMPLES], ints[COVER_DEPTH]
+    row_input, row_shape = _at(ints, FIELD.row_input), _at(ints, FIELD.row_shape)
+    row_params, atom_row = _at(ints, FIELD.row_params), _at(ints, FIELD.atom_row)
+    atom_negated, atom_power = _at(ints, FIELD.atom_negated), _at(ints, FIELD.atom_power)
+    node_op, node_a, node_b = _at(ints, FIELD.node_op), _at(ints, FIELD.node_a), _at(ints, FIELD.node_b)
+    codes, unit_members = _at(ints, FIELD.codes), _at(ints, FIELD.unit_members)
+    member_root, member_weight = _at(ints, FIELD.member_root), _at(ints, FIELD.member_weight)
+    output_units, output_kind = _at(ints, FIELD.output_units), _at(ints, FIELD.output_kind)
+    output_pairs, pair_left = _at(ints, FIELD.output_pairs), _at(ints, FIELD.pair_left)
+    pair_right, output_bands = _at(ints, FIELD.pair_right), _at(ints, FIELD.output_bands)
+    band_subset, band_h0 = _at(ints, FIELD.band_subset), _at(ints, FIELD.band_h0)
+    band_width, band_coef = _at(ints, FIELD.band_width), _at(ints, FIELD.band_coef)
+    band_center, cover_unit = _at(ints, FIELD.band_center), _at(ints, FIELD.cover_unit)
+    cover_mu, grid, level_coef = _at(ints, FIELD.cover_mu), _at(ints, FIELD.grid), _at(ints, FIELD.unit_level_coef)
+    level_const, no_fire_at = _at(ints, FIELD.unit_level_const), _at(ints, FIELD.no_fire)
+    R, A, M = _size(ints, FIELD.row_input), _size(ints, FIELD.atom_row), _size(ints, FIELD.node_op)
+    U, n_out = _size(ints, FIELD.unit_members) - 1, _size(ints, FIELD.output_kind)
+    and_prod, or_probor, impl_prod = ints[codes + AND_PROD], ints[codes + OR_PROBOR], ints[codes + IMPL_PROD]
+    agg_kind, combine_add, defuzz = ints[codes + AGG_KIND], ints[codes + COMBINE_ADD], ints[codes + DEFUZZ]
     xs, mu = 0, n_in  # offsets into work
     W, strength = mu + R, mu + R + A + M
     agg = strength + U + 1
@@ -590,19 +526,19 @@ def evaluate_row(values, ints, floats, work, out):
             return 0
         work[xs + k] = min(max(v, floats[k]), floats[n_in + k])
     for j in range(R):
-        work[mu + j] = membership(ints[i_row_shape + j], floats, f_params + 4 * j, work[xs + ints[i_row_input + j]])
+        work[mu + j] = membership(ints[row_shape + j], floats, row_params + 4 * j, work[xs + ints[row_input + j]])
     for a in range(A):
-        v = work[mu + ints[i_atom_row + a]]
-        power = floats[f_power + a]
+        v = work[mu + ints[atom_row + a]]
+        power = floats[atom_power + a]
         if power != 1.0:
             v = v**power
-        work[W + a] = 1.0 - v if ints[i_atom_neg + a] else v
+        work[W + a] = 1.0 - v if ints[atom_negated + a] else v
     for m in range(M):
-        op, p = ints[i_op + m], work[W + ints[i_a + m]]
+        op, p = ints[node_op + m], work[W + ints[node_a + m]]
         if op == 2:
             work[W + A + m] = 1.0 - p
             continue
-        q = work[W + ints[i_b + m]]
+        q = work[W + ints[node_b + m]]
         if op == 0:
             work[W + A + m] = p * q if and_prod else min(p, q)
         elif op == 1 and or_probor:
@@ -611,9 +547,9 @@ def evaluate_row(values, ints, floats, work, out):
             work[W + A + m] = max(p, q)
     for u in range(U):
         s = 0.0
-        for e in range(ints[i_members + u], ints[i_members + u + 1]):
-            v = floats[f_weight + e] * work[W + ints[i_root + e]]
-            if e == ints[i_members + u]:
+        for e in range(ints[unit_members + u], ints[unit_members + u + 1]):
+            v = floats[member_weight + e] * work[W + ints[member_root + e]]
+            if e == ints[unit_members + u]:
                 s = v
             elif combine_add:
                 s = s + v
@@ -622,8 +558,8 @@ def evaluate_row(values, ints, floats, work, out):
         work[strength + u] = s
     work[strength + U] = 0.0
     for o in range(n_out):
-        kind, u0, u1 = ints[i_kind + o], ints[i_units + o], ints[i_units + o + 1]
-        no_fire = floats[f_no_fire + o]
+        kind, u0, u1 = ints[output_kind + o], ints[output_units + o], ints[output_units + o + 1]
+        no_fire = floats[no_fire_at + o]
         num = 0.0
         den = 0.0
         if kind == CONSTANT:
@@ -633,34 +569,33 @@ def evaluate_row(values, ints, floats, work, out):
             for u in range(u0, u1):
                 level = 0.0
                 for k in range(n_in):
-                    level += floats[f_level_coef + u * n_in + k] * work[xs + k]
-                level += floats[f_level_const + u]
+                    level += floats[level_coef + u * n_in + k] * work[xs + k]
+                level += floats[level_const + u]
                 s = work[strength + u]
                 num += s * level
                 den += s
             out[o] = (num if defuzz == WTSUM else num / den) if den != 0.0 else no_fire
             continue
         if kind == BANDS:
-            n_units, p0 = u1 - u0, ints[i_out_pairs + o]
+            n_units, p0 = u1 - u0, ints[output_pairs + o]
             for k in range(n_units):
                 work[sub + k] = work[strength + u0 + k]
-            for p in range(p0, ints[i_out_pairs + o + 1]):
-                work[sub + n_units + p - p0] = min(work[sub + ints[i_left + p]], work[sub + ints[i_right + p]])
-            for b in range(ints[i_out_bands + o], ints[i_out_bands + o + 1]):
-                v = work[sub + ints[i_band_subset + b]] - floats[f_h0 + b]
+            for p in range(p0, ints[output_pairs + o + 1]):
+                work[sub + n_units + p - p0] = min(work[sub + ints[pair_left + p]], work[sub + ints[pair_right + p]])
+            for b in range(ints[output_bands + o], ints[output_bands + o + 1]):
+                v = work[sub + ints[band_subset + b]] - floats[band_h0 + b]
                 if v > 0.0:  # a band below its subset's strength adds nothing
-                    v = min(v, floats[f_width + b])
-                    c = f_band_coef + 6 * b
+                    v = min(v, floats[band_width + b])
+                    c = band_coef + 6 * b
                     num += v * (floats[c] + v * (floats[c + 1] + v * floats[c + 2]))
                     den += v * (floats[c + 3] + v * (floats[c + 4] + v * floats[c + 5]))
-            out[o] = num / den + floats[f_center + o] if den > 0.0 else no_fire
+            out[o] = num / den + floats[band_center + o] if den > 0.0 else no_fire
             continue
         for i in range(S):
             at = (o * S + i) * D
             t = 0.0
             for d in range(D):
-                s = work[strength + ints[i_cover + at + d]]
-                mud = floats[f_cover + at + d]
+                s, mud = work[strength + ints[cover_unit + at + d]], floats[cover_mu + at + d]
                 v = s * mud if impl_prod else min(s, mud)
                 if d == 0:
                     t = v
@@ -671,12 +606,12 @@ def evaluate_row(values, ints, floats, work, out):
                 else:
                     t = (t + v) - t * v
             if defuzz == 0:
-                num += floats[f_grid + o * S + i] * t
+                num += floats[grid + o * S + i] * t
                 den += t
             else:
                 work[agg + i] = t
         if defuzz == 0:
             out[o] = num / den if den > 0.0 else no_fire
         else:
-            out[o] = _defuzzify(defuzz, work[agg : agg + S], floats[f_grid + o * S : f_grid + (o + 1) * S], no_fire)
+            out[o] = _defuzzify(defuzz, work[agg : agg + S], floats[grid + o * S : grid + (o + 1) * S], no_fire)
     return -1
