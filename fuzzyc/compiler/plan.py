@@ -10,8 +10,10 @@ refer to everything by index.
 from __future__ import annotations
 
 import heapq
+import itertools
 from collections import Counter
 from dataclasses import dataclass, field
+from graphlib import CycleError, TopologicalSorter
 from itertools import combinations
 
 from fuzzyc import expression as ex
@@ -136,10 +138,6 @@ class Plan:
     node_levels: tuple[int, ...] = field(default=())
 
     @property
-    def n_atoms(self) -> int:
-        return len(self.atoms)
-
-    @property
     def fuzzy_outputs(self) -> tuple[FuzzyOutputPlan, ...]:
         return tuple(o for o in self.outputs if isinstance(o, FuzzyOutputPlan))
 
@@ -171,7 +169,6 @@ class _Builder:
         self.atoms: list[Atom] = []
         self.atom_ids: dict[Atom, int] = {}
         self.leaf_ids: dict[tuple, int] = {}  # (variable, term, hedges, negated): a rule table reads each often
-        self.nary: list[tuple[str, tuple[int, ...]]] = []  # provisional nodes, ids offset later
 
     def row(self, input_index: int, term: str) -> int:
         key = (input_index, term)
@@ -199,7 +196,9 @@ class _Builder:
             if hedge not in HEDGES:
                 raise PlanError(f"unknown hedge '{hedge}'")
             power *= HEDGES[hedge]
-        atom = Atom(self.row(self.inputs[leaf.variable], leaf.term), power, bool(leaf.negated))
+        return self.intern(Atom(self.row(self.inputs[leaf.variable], leaf.term), power, bool(leaf.negated)))
+
+    def intern(self, atom: Atom) -> int:
         if atom not in self.atom_ids:
             self.atom_ids[atom] = len(self.atoms)
             self.atoms.append(atom)
@@ -215,11 +214,7 @@ class _Builder:
                 # not (x is [hedges] t) is x is not [hedges] t: 1 - mu^p, one atom. Not twice
                 # stays 1 - (1 - mu^p), as the toolbox rounds it (0 where mu^p < 1e-16)
                 atom = self.atoms[inner[1]]
-                flipped = Atom(atom.row, atom.power, not atom.negated)
-                if flipped not in self.atom_ids:
-                    self.atom_ids[flipped] = len(self.atoms)
-                    self.atoms.append(flipped)
-                return ("atom", self.atom_ids[flipped])
+                return ("atom", self.intern(Atom(atom.row, atom.power, not atom.negated)))
             return ("not", [inner])
         op = "and" if isinstance(a, And) else "or"
         children = []
@@ -297,32 +292,19 @@ def _share_pairs(nary: list[list], op: str, next_id, pair_ids: dict) -> None:
 
 
 def _topological_outputs(rulebook: Rulebook) -> tuple[int, ...]:
+    """Output indices in an order where an expression output follows the outputs it reads."""
     names = {o.name: i for i, o in enumerate(rulebook.outputs)}
-    deps = {}
-    for i, o in enumerate(rulebook.outputs):
-        if isinstance(o, ExpressionOutput):
-            deps[i] = sorted(
-                {names[n.name] for n in ex.names(o.expression) if n.name in names and rulebook.input(n.name) is None}
-            )
-        else:
-            deps[i] = []
-    order, state = [], {}
-
-    def visit(i, stack):
-        if state.get(i) == 2:
-            return
-        if state.get(i) == 1:
-            cycle = " -> ".join(rulebook.outputs[j].name for j in stack + [i])
-            raise PlanError(f"outputs depend on each other in a cycle: {cycle}")
-        state[i] = 1
-        for d in deps[i]:
-            visit(d, stack + [i])
-        state[i] = 2
-        order.append(i)
-
-    for i in range(len(rulebook.outputs)):
-        visit(i, [])
-    return tuple(order)
+    reads = {
+        i: [names[n.name] for n in ex.names(o.expression) if n.name in names and rulebook.input(n.name) is None]
+        if isinstance(o, ExpressionOutput)
+        else []
+        for i, o in enumerate(rulebook.outputs)
+    }
+    try:
+        return tuple(TopologicalSorter(reads).static_order())
+    except CycleError as error:  # each output in its cycle reads the one before it: name them as read
+        cycle = " -> ".join(rulebook.outputs[j].name for j in reversed(error.args[1]))
+        raise PlanError(f"outputs depend on each other in a cycle: {cycle}") from None
 
 
 def _key(item):
@@ -467,13 +449,9 @@ def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES, merge_rules: 
             rules_of_units[j] = [(r,) for r, _ in ordered]
         unit_trees[j] = units
 
-    nodes: list = []
     node_ids: dict = {}
-    pending: dict[int, tuple[str, list[int]]] = {}
-
-    def new_id():
-        nodes.append(None)
-        return n_atoms + len(nodes) - 1
+    pending: dict[int, tuple[str, list[int]]] = {}  # node id -> (op, children), numbered on from the atoms
+    new_id = itertools.count(n_atoms).__next__
 
     def materialise(t) -> int:
         if isinstance(t, int):
@@ -506,7 +484,7 @@ def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES, merge_rules: 
         _share_pairs(group, op, new_id, pair_ids)
     for (op, a, c), nid in pair_ids.items():
         pending[nid] = (op, [a, c])
-    final_nodes = [Node(pending[n_atoms + k][0], tuple(pending[n_atoms + k][1])) for k in range(len(nodes))]
+    final_nodes = [Node(pending[n_atoms + k][0], tuple(pending[n_atoms + k][1])) for k in range(len(pending))]
 
     levels: dict[int, int] = {}
 
