@@ -68,6 +68,7 @@ strengths; its tables hold term shapes, so the interpreter takes it as a functio
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import numpy as np
@@ -426,29 +427,23 @@ def loop_covers(t: Tables) -> bool:
     )
 
 
-_loop = None
-
-
+@functools.cache  # one compiled loop per process, every caller the same: not state
 def loop():
     """The compiled loop (a batch function and a one-row function), or None without numba.
     Compiled (or read from numba's cache) on the first call, so ``import fuzzyc`` never
     imports numba."""
-    global _loop  # a cache of an immutable function, not state: every caller gets the same one
-    if _loop is None:
-        try:
-            from fuzzyc.compiler import loop_numba
-        except (ImportError, RuntimeError) as error:  # no numba, or numba without a writable cache location
-            _loop = False
-            import warnings
+    try:
+        from fuzzyc.compiler import loop_numba
+    except (ImportError, RuntimeError) as error:  # no numba, or numba without a writable cache location
+        import warnings
 
-            # once per process (the result is cached): a kernel 5-10x slower must not be silent
-            warnings.warn(
-                f"fuzzyc: the compiled kernel loop is unavailable ({type(error).__name__}: "
-                f"{(str(error).strip().splitlines() or [''])[0]}); rulebooks run on the numpy path, "
-                "5-10x slower (pip install 'numba>=0.59')",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-        else:
-            _loop = (loop_numba.evaluate, loop_numba.evaluate_row)
-    return _loop or None
+        # once per process (the result is cached): a kernel 5-10x slower must not be silent
+        warnings.warn(
+            f"fuzzyc: the compiled kernel loop is unavailable ({type(error).__name__}: "
+            f"{(str(error).strip().splitlines() or [''])[0]}); rulebooks run on the numpy path, "
+            "5-10x slower (pip install 'numba>=0.59')",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        return None
+    return loop_numba.evaluate, loop_numba.evaluate_row
