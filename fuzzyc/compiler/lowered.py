@@ -202,30 +202,20 @@ def _parameter_rows(shapes):
     return params, _i64([len(v) for v in values])
 
 
-def stacked_triangles(plan: Plan):
-    """Triangle rows as ``(row, a, c)`` with a shoulder the input never passes (its policy keeps
-    values in range and the shoulder sits at or beyond the range end) replaced by a slope that
-    stays >= 1 there, which gives the toolbox's value exactly; rows with ``a < b < c`` as they are."""
-    out = []
+def _widen_shoulders(plan, params) -> None:
+    """A triangle's shoulder the input never passes (its policy keeps values in range and the
+    shoulder sits at or beyond the range's end) made a slope that stays >= 1 there, in
+    ``params`` [rows, .]: the toolbox's values exactly, and the loop's one-division form applies."""
     for r, row in enumerate(plan.rows):
-        s = row.shape
-        if s.type != "triangle":
-            continue
+        a, b, c = params[r, :3]
         inp = plan.inputs[row.input]
-        a, b, c = float(s.a), float(s.b), float(s.c)
-        bounded = inp.policy != "matlab"
-        if not (a <= b <= c):
+        left, right = a == b, b == c
+        if row.shape.type != "triangle" or inp.policy == "matlab" or not a <= b <= c or left == right:
             continue
-        if a == b:
-            if not (bounded and a <= inp.lo) or b == c:
-                continue
-            a = a - 1.0
-        if b == c:
-            if not (bounded and c >= inp.hi):
-                continue
-            c = c + 1.0
-        out.append((r, a, c))
-    return out
+        if left and a <= inp.lo:
+            params[r, 0] = a - 1.0
+        elif right and c >= inp.hi:
+            params[r, 2] = c + 1.0
 
 
 def _bands(plan: Plan, out, shapes):
@@ -277,8 +267,7 @@ def tables(plan: Plan, defuzz: str) -> Tables:
     """The plan's tables (``defuzz``: ``matlab`` or ``exact``)."""
     n_in, n_out = len(plan.inputs), len(plan.outputs)
     params, n_params = _parameter_rows([r.shape for r in plan.rows])
-    for r, a, c in stacked_triangles(plan):
-        params[r, 0], params[r, 2] = a, c
+    _widen_shoulders(plan, params)
     sugeno = plan.system == "sugeno"
     kinds, units_at, members_at, roots, weights, covers, grids, no_fire = [], [0], [0], [], [], [], [], []
     pairs_at, left, right, bands_at, subset, h0, band_width, coef, center = [0], [], [], [0], [], [], [], [], []
