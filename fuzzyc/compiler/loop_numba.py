@@ -49,16 +49,20 @@ def pack(t, lo, hi) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(parts["i"]), np.concatenate(parts["f"])
 
 
+def _rows(t, n_inputs: int) -> int:
+    """Values per row of work: inputs, memberships, atoms and nodes, unit strengths, samples, subsets."""
+    U = len(t.unit_members) - 1
+    return n_inputs + len(t.row_input) + len(t.atom_row) + len(t.node_op) + U + t.grid.shape[1] + U + len(t.pair_left)
+
+
 def scratch_size(t, n_inputs: int) -> int:
-    """Doubles of per-thread scratch ``evaluate`` needs."""
-    A, M, U, S, P = len(t.atom_row), len(t.node_op), len(t.unit_members) - 1, t.grid.shape[1], len(t.pair_left)
-    return (n_inputs + len(t.row_input) + A + M + U + 2 + S + 2 + U + P) * BLOCK + S
+    """Doubles of per-thread scratch ``evaluate`` needs (the covers' padding, a spare, num, den, the samples)."""
+    return (_rows(t, n_inputs) + 4) * BLOCK + t.grid.shape[1]
 
 
 def row_work_size(t, n_inputs: int) -> int:
-    """Doubles of work space ``evaluate_row`` needs."""
-    A, M, U, S, P = len(t.atom_row), len(t.node_op), len(t.unit_members) - 1, t.grid.shape[1], len(t.pair_left)
-    return n_inputs + len(t.row_input) + A + M + U + 1 + S + U + P
+    """Doubles of work space ``evaluate_row`` needs, with the covers' padding."""
+    return _rows(t, n_inputs) + 1
 
 
 @_jit
