@@ -183,20 +183,17 @@ class _Builder:
 
     def atom(self, leaf: Is) -> int:
         key = (leaf.variable, leaf.term, tuple(leaf.hedges), bool(leaf.negated))
-        found = self.leaf_ids.get(key)
-        if found is None:
-            found = self.leaf_ids[key] = self._atom(leaf)
-        return found
-
-    def _atom(self, leaf: Is) -> int:
-        if leaf.variable not in self.inputs:
-            raise PlanError(f"rule reads '{leaf.variable}', which is not an input")
-        power = 1.0
-        for hedge in leaf.hedges:
-            if hedge not in HEDGES:
-                raise PlanError(f"unknown hedge '{hedge}'")
-            power *= HEDGES[hedge]
-        return self.intern(Atom(self.row(self.inputs[leaf.variable], leaf.term), power, bool(leaf.negated)))
+        if key not in self.leaf_ids:
+            if leaf.variable not in self.inputs:
+                raise PlanError(f"rule reads '{leaf.variable}', which is not an input")
+            power = 1.0
+            for hedge in leaf.hedges:
+                if hedge not in HEDGES:
+                    raise PlanError(f"unknown hedge '{hedge}'")
+                power *= HEDGES[hedge]
+            atom = Atom(self.row(self.inputs[leaf.variable], leaf.term), power, bool(leaf.negated))
+            self.leaf_ids[key] = self.intern(atom)
+        return self.leaf_ids[key]
 
     def intern(self, atom: Atom) -> int:
         if atom not in self.atom_ids:
@@ -394,17 +391,16 @@ def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES, merge_rules: 
 
     # Consequents first: they decide how rules are grouped.
     consequents = []
-    model_outputs = list(rulebook.outputs)
     term_index = [  # the first term of each name, as a search would find it
         {term.name: k for k, term in reversed(list(enumerate(o.terms)))} if isinstance(o, FuzzyOutput) else {}
-        for o in model_outputs
+        for o in rulebook.outputs
     ]
     for i, r in enumerate(rule_models):
         cons = []
         for c in r.consequents:
             if c.variable not in out_index:
                 raise PlanError(f"rule {i + 1} sets '{c.variable}', which is not an output")
-            o = model_outputs[out_index[c.variable]]
+            o = rulebook.outputs[out_index[c.variable]]
             if not isinstance(o, FuzzyOutput):
                 raise PlanError(f"rule {i + 1} sets expression output '{o.name}'")
             t = term_index[out_index[c.variable]].get(c.term)
@@ -470,9 +466,7 @@ def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES, merge_rules: 
             pending[node_ids[key]] = (op, list(kid_ids))
         return node_ids[key]
 
-    rule_roots = [None] * len(rule_models)
-    if not merge:
-        rule_roots = [materialise(t) for t in trees]
+    rule_roots = [None] * len(rule_models) if merge else [materialise(t) for t in trees]
     unit_roots = {
         j: [(t, [(materialise(tree), w) for tree, w in entries]) for t, entries in units]
         for j, units in unit_trees.items()
