@@ -1,6 +1,7 @@
 """The planner's common-subexpression sharing: the incremental version takes the same pairs, in
 the same order, as the plain greedy rule it implements (recount every pair, take the most shared,
-ties to the smallest), on random n-ary nodes."""
+ties to the smallest), on random n-ary nodes. And the order it computes outputs in: an expression
+output after those it reads, and outputs that read each other a PlanError naming the cycle."""
 
 from collections import Counter
 from itertools import count
@@ -8,7 +9,8 @@ from itertools import count
 import numpy as np
 import pytest
 
-from fuzzyc.compiler.plan import _share_pairs
+from fuzzyc.compiler.plan import PlanError, _share_pairs, build_plan
+from fuzzyc.loader import parse
 
 
 def _greedy(nary, op, next_id, pair_ids):
@@ -51,3 +53,26 @@ def test_incremental_pair_sharing_equals_the_greedy_rule(seed):
         results.append((nary, pair_ids))
     assert results[0] == results[1]
     assert all(len(kids) <= 2 for kids in results[0][0])
+
+
+def _unchecked(outputs: str):
+    """A model as the reader builds it, before the checker (which rejects a cycle first)."""
+    rulebook, _ = parse("rulebook t\ninput x [0, 1]\n" + outputs)
+    return rulebook
+
+
+def test_an_expression_output_is_computed_after_the_outputs_it_reads():
+    rulebook = _unchecked(
+        "output c [0, 2] = b + 1\noutput a [0, 1] = x\noutput b [0, 2] = a * 2\noutput d [0, 3] = c + a\n"
+    )
+    order = build_plan(rulebook).order
+    assert sorted(order) == [0, 1, 2, 3]
+    position = {o: k for k, o in enumerate(order)}
+    for reader, read in ((0, 2), (2, 1), (3, 0), (3, 1)):
+        assert position[read] < position[reader]
+
+
+def test_outputs_that_read_each_other_are_a_plan_error_that_names_the_cycle_as_read():
+    rulebook = _unchecked("output z [0, 1] = a\noutput a [0, 1] = b\noutput b [0, 1] = c\noutput c [0, 1] = a + x\n")
+    with pytest.raises(PlanError, match=r"in a cycle: (a -> b -> c -> a|b -> c -> a -> b|c -> a -> b -> c)$"):
+        build_plan(rulebook)
