@@ -1,12 +1,14 @@
-"""Loading and checking grow with the rulebook, no faster: a generated rulebook of 3 125 rules
-(5 inputs x 5 terms, one rule per cell) reads and checks in well under two seconds of CPU each
-(about 0.4 s each on the development machine; before the rule-line reader, reading took 2.2 s)."""
+"""Loading, checking and compiling grow with the rulebook, no faster: a generated rulebook of 3 125
+rules (5 inputs x 5 terms, one rule per cell) reads, checks and compiles in well under two seconds
+of CPU each (about 0.4 s each on the development machine; before the rule-line reader, reading
+took 2.2 s; before the planner kept its merge groups up to date, compiling took 2.2-2.8 s)."""
 
 import gc
 import time
 
 from grid_rulebooks import grid_rulebook
 
+import fuzzyc
 from fuzzyc.checker import check
 from fuzzyc.read_fz import read_fz
 
@@ -38,3 +40,11 @@ def test_a_3125_rule_rulebook_loads_and_checks_in_bounded_time():
     seconds, found = _cpu(lambda: check(rulebook))
     assert not any(d.severity == "error" for d in found)
     assert seconds < LIMIT, f"checking took {seconds:.2f} s"
+
+
+def test_a_3125_rule_rulebook_compiles_in_bounded_time():
+    rulebook = fuzzyc.loads(grid_rulebook(5, 5))
+    fuzzyc.compile(fuzzyc.loads(grid_rulebook(2, 2)))  # imports and the compiled loop: once per process
+    seconds, kernel = _cpu(lambda: fuzzyc.compile(rulebook))
+    assert seconds < LIMIT, f"compiling took {seconds:.2f} s"
+    assert kernel.row(*[0.3] * 5)[0] >= 0

@@ -331,52 +331,105 @@ MAX_MERGE = 1000
 def _merge_rules(conjs: list[tuple]) -> list[tuple]:
     """Rules of one term (equal weights) as conjunctions, merged under the term's max:
     ``max(min(C, x), min(C, y)) = min(C, max(x, y))`` (also for prod, on degrees >= 0), and a
-    rule implied by another (a superset of its items) is dropped, since it never fires higher."""
+    rule implied by another (a superset of its items) is dropped, since it never fires higher.
+
+    Each round merges the largest group of rules that differ in one item (the first such group
+    in rule order on a tie) into one rule, placed last. The groups and the subset index are kept
+    up to date as rules come and go, not rebuilt per round: 3 125 rules took 608 rebuilds."""
     conjs = list(dict.fromkeys(tuple(sorted(c, key=_key)) for c in conjs))
     if len(conjs) > MAX_MERGE:
         return conjs
+    return _Merger(conjs).run()
 
-    def absorb(cs):
-        # A proper subset is smaller: look only among the smaller sets that hold each item.
-        sets = [set(c) for c in cs]
-        smallest = min((len(sj) for sj in sets), default=0)
-        holders: dict = {}
-        for j, sj in enumerate(sets):
-            for x in sj:
-                holders.setdefault(x, []).append(j)
-        keep = []
-        for i, c in enumerate(cs):
-            size = len(sets[i])
-            if size == smallest:
-                keep.append(c)
-                continue
-            hits: Counter = Counter(j for x in sets[i] for j in holders[x] if len(sets[j]) < size)
-            if not any(n == len(sets[j]) for j, n in hits.items()):
-                keep.append(c)
-        return keep
 
-    conjs = absorb(conjs)
-    # Items are a multiset (with prod, "x and x" is x^2): take one occurrence out at a time.
-    # Each merge replaces >= 2 distinct rules by one, so the loop ends.
-    while True:
-        buckets: dict[tuple, dict[tuple, object]] = {}
+class _Merger:
+    """The state of ``_merge_rules``: live rules by sequence number (their order), each rule's
+    item set, which rules hold each item, and the groups ``rest -> {rule: (sequence, item index,
+    removed item)}`` with a lazy heap of (-size, first member's place, rest)."""
+
+    def __init__(self, conjs: list[tuple]):
+        self.seq = itertools.count()
+        self.live: dict[int, tuple] = {}
+        self.ids: dict[tuple, int] = {}
+        self.sets: dict[int, frozenset] = {}
+        self.holders: dict[object, set[int]] = {}
+        self.groups: dict[tuple, dict[int, tuple]] = {}
+        self.heap: list = []
         for c in conjs:
-            for i, x in enumerate(c):
-                buckets.setdefault(c[:i] + c[i + 1 :], {}).setdefault(c, x)
-        best = None
-        for rest, members in buckets.items():
-            if len(members) >= 2 and (best is None or len(members) > len(best[1])):
-                best = (rest, members)
-        if best is None:
-            return conjs
-        rest, members = best
-        flat = []
-        for x in members.values():
-            flat.extend(x[1] if isinstance(x, tuple) and x[0] == "max" else (x,))
-        item = ("max", tuple(sorted(dict.fromkeys(flat), key=_key)))
-        merged = tuple(sorted(rest + (item,), key=_key))
-        conjs = [c for c in conjs if c not in members] + [merged]
-        conjs = absorb(list(dict.fromkeys(conjs)))
+            self._add(c)
+        smallest = min((len(s) for s in self.sets.values()), default=0)
+        for j in [j for j in self.live if len(self.sets[j]) > smallest and self._subsets(self.sets[j])]:
+            self._remove(j)
+
+    def _subsets(self, items: frozenset) -> set[int]:
+        """Rules whose item set is a proper subset of ``items``."""
+        hits: Counter = Counter(j for x in items for j in self.holders.get(x, ()))
+        return {j for j, n in hits.items() if n == len(self.sets[j]) < len(items)}
+
+    def _supersets(self, items: frozenset) -> set[int]:
+        """Rules whose item set is a proper superset of ``items``."""
+        found = None
+        for x in items:
+            found = set(self.holders.get(x, ())) if found is None else found & self.holders.get(x, set())
+        return {j for j in found or () if len(self.sets[j]) > len(items)}
+
+    def _push(self, rest: tuple) -> None:
+        members = self.groups[rest]
+        if len(members) >= 2:
+            heapq.heappush(self.heap, (-len(members), min(members.values())[:2], rest))
+
+    def _add(self, c: tuple) -> None:
+        j = next(self.seq)
+        self.live[j], self.ids[c], self.sets[j] = c, j, frozenset(c)
+        for x in self.sets[j]:
+            self.holders.setdefault(x, set()).add(j)
+        for i, x in enumerate(c):
+            rest = c[:i] + c[i + 1 :]
+            members = self.groups.setdefault(rest, {})
+            if j not in members:
+                members[j] = (j, i, x)
+                self._push(rest)
+
+    def _remove(self, j: int) -> None:
+        c = self.live.pop(j)
+        del self.ids[c]
+        for x in self.sets.pop(j):
+            self.holders[x].discard(j)
+        for i in range(len(c)):
+            rest = c[:i] + c[i + 1 :]
+            if self.groups[rest].pop(j, None) is not None:
+                self._push(rest)
+
+    def _best(self):
+        while self.heap:
+            size, place, rest = self.heap[0]
+            members = self.groups[rest]
+            if len(members) == -size and len(members) >= 2 and min(members.values())[:2] == place:
+                return rest, members
+            heapq.heappop(self.heap)
+        return None
+
+    def run(self) -> list[tuple]:
+        # Items are a multiset (with prod, "x and x" is x^2): take one occurrence out at a time.
+        # Each merge replaces >= 2 distinct rules by one, so the loop ends.
+        while (best := self._best()) is not None:
+            rest, members = best
+            flat = []
+            for _, _, x in sorted(members.values()):
+                flat.extend(x[1] if isinstance(x, tuple) and x[0] == "max" else (x,))
+            item = ("max", tuple(sorted(dict.fromkeys(flat), key=_key)))
+            merged = tuple(sorted(rest + (item,), key=_key))
+            for j in list(members):
+                self._remove(j)
+            if merged in self.ids:  # the same rule already stands (in its place)
+                continue
+            items = frozenset(merged)
+            if self._subsets(items):
+                continue  # implied by a rule that stays
+            for j in self._supersets(items):
+                self._remove(j)
+            self._add(merged)
+        return [self.live[j] for j in sorted(self.live)]
 
 
 def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES, merge_rules: bool = True) -> Plan:
