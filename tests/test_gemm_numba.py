@@ -45,6 +45,12 @@ def test_gemm_is_the_product_of_the_transposed_operands(m, k, n, ta, tb, dtype):
     np.testing.assert_allclose(c, expected, rtol=tol, atol=tol)
 
 
+def test_mixed_dtypes_are_refused_not_read_as_the_wrong_width():
+    a, b, c = np.ones((2, 3)), np.ones((3, 4), dtype=np.float32), np.ones((2, 4))
+    with pytest.raises(TypeError, match="one dtype"):
+        gemm_numba.gemm(a, b, c, False, False, 0)
+
+
 def test_numpy_wheels_bind_their_own_openblas_not_the_fallback():
     blas = np.__config__.CONFIG["Build Dependencies"]["blas"]
     if blas.get("name") != "scipy-openblas":

@@ -129,6 +129,8 @@ def gemm(a, b, c, trans_a, trans_b, beta):
     """c = op(a) @ op(b) + beta * c, where op transposes when asked; a, b and c C-contiguous.
     A product with one row or one column is a matrix-vector product (gemv): gemm packs its
     operands first, which at one row (acting on one observation) costs more than the product."""
+    if a.itemsize != c.itemsize or b.itemsize != c.itemsize:
+        raise TypeError("gemm: a, b and c must share one dtype (float32 or float64)")
     m, n = c.shape
     k = a.shape[0] if trans_a else a.shape[1]
     lda, ldb, pa, pb, pc = a.shape[1], b.shape[1], a.ctypes.data, b.ctypes.data, c.ctypes.data
