@@ -1,37 +1,50 @@
-"""Exact mode, general case: the aggregated set integrated row by row, vectorised over rows.
+"""Exact mode, general case: the aggregated set integrated row by row, vectorised over rows, written
+once over the array namespace ``xp`` (``ROWS`` here, ``interpret_torch.TorchRows`` for torch,
+which keeps the gradients) with the set itself given as a function ``set_at(Y [B, n]) -> [B, n]``.
 
-Piecewise-linear terms with min or prod implication and max or sum aggregation: the aggregated
-set is linear between its breakpoints, which are the terms' vertices, the crossings of their
-segments, and (per row) where a segment meets a clip level (min) or where two scaled segments
-cross (prod with max). Between consecutive breakpoints 2-point Gauss-Legendre is exact for the
-area and the first moment, and the endpoint values follow by linear extrapolation, so centroid,
-bisector, mom, som and lom are all exact up to rounding.
+Piecewise-linear terms with max or sum aggregation: the aggregated set is linear between its
+breakpoints (``breakpoints``: the terms' vertices, where a segment meets a clip level (min) and
+where two units' segments cross (max)). Between consecutive breakpoints 2-point Gauss-Legendre is
+exact for the area and the first moment, and the endpoint values follow by linear extrapolation,
+so centroid, bisector, mom, som and lom are all exact up to rounding. With probabilistic OR
+(centroid only) the set is a polynomial of degree n_units there, integrated by Gauss-Legendre.
 
-Piecewise-linear terms with probabilistic-OR aggregation, centroid: the same breakpoints, between
-which the set is a polynomial of degree n_units, integrated exactly by Gauss-Legendre.
-
-Other shapes, or probabilistic OR with another defuzzifier: adaptive Simpson on a mesh shared by the rows of
-a chunk, refined until every interval's error estimate is within ``SMOOTH_TOLERANCE`` times its
-share of the range and the row's height (its strengths' sum, at most 1), so each integral's
-error is at most about ``SMOOTH_TOLERANCE * (hi - lo)`` times that height and a centroid's does
-not grow as the rules fire more weakly.
-The bisector is the root of the running area, inside its mesh interval by the quartic Boole's
-rule integrates; mom, som and lom take the top from the mesh refined by golden section and the
-top's edges by bisection on the set itself, so neither depends on the mesh's spacing.
+Other shapes, or probabilistic OR with another defuzzifier: adaptive Simpson on a mesh shared by
+the rows of a chunk (``adaptive``, numpy), refined until every interval's error estimate is within
+``SMOOTH_TOLERANCE`` times its share of the range and the row's height (its strengths' sum, at
+most 1), so a centroid's error does not grow as the rules fire more weakly; the centroid and the
+bisector by Boole's rule on it (the bisector inside its interval by the quartic Boole's rule
+integrates); mom, som and lom take the top from the mesh refined by golden section and the top's
+edges by bisection on the set itself, so neither depends on the mesh's spacing.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from fuzzyc.compiler import membership_array as mfn
-from fuzzyc.compiler.plan import FuzzyOutputPlan, Plan
+from fuzzyc.compiler.plan import Plan
 
 SMOOTH_TOLERANCE = 1e-11
 MAX_DEPTH = 30
 GL = (0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0))
+MAX_SET = ("mom", "som", "lom")
+
+
+class Segments(NamedTuple):
+    """Every unit's polyline as segments (index arrays and values of ``xp``)."""
+
+    unit: object  # [n] the segment's unit
+    x0: object  # [n] its ends (x0, y0), (x1, y1)
+    y0: object
+    x1: object
+    y1: object
+    vertices: object  # the range's low end and every segment's right end
+    ia: object  # pairs of segments of different units
+    ib: object
 
 
 @dataclass(frozen=True)
@@ -43,58 +56,112 @@ class ExactTables:
     lo: float
     hi: float
     no_fire: float
-    segments: np.ndarray | None  # [n_seg, 5]: unit, y0, v0, y1, v1 (None: not piecewise linear)
-    fixed: np.ndarray | None  # breakpoints that do not depend on the row
+    segments: Segments | None  # None: not piecewise linear, integrated on the mesh
 
 
-def _unit_shapes(plan: Plan, out: FuzzyOutputPlan):
-    return tuple(out.terms[t].shape for t, _ in out.units)
+def segments(xp, shape_types, params, lo: float, hi: float) -> Segments:
+    """The units' polylines from their shapes' parameters (numbers, or tensors): beyond its first
+    and last vertex a shape keeps that vertex's value, so each gets a flat segment out past the
+    range's ends."""
+    units, x, y = [], [], []
+    for u, (kind, p) in enumerate(zip(shape_types, params)):
+        vs = mfn.vertices(kind, p)
+        x.append([xp.minimum(vs[0][0], lo - 1.0)] + [v for v, _ in vs] + [xp.maximum(vs[-1][0], hi + 1.0)])
+        y.append([vs[0][1]] + [v for _, v in vs] + [vs[-1][1]])
+        units += [u] * (len(vs) + 1)
+    ia, ib = np.triu_indices(len(units), 1)
+    keep = np.asarray(units)[ia] != np.asarray(units)[ib]
+    x0, x1 = xp.vector([v for xs in x for v in xs[:-1]]), xp.vector([v for xs in x for v in xs[1:]])
+    y0, y1 = xp.vector([v for ys in y for v in ys[:-1]]), xp.vector([v for ys in y for v in ys[1:]])
+    ends = xp.vector([lo] + [v for xs in x for v in xs[1:]])
+    return Segments(xp.index(units), x0, y0, x1, y1, ends, xp.index(ia[keep]), xp.index(ib[keep]))
 
 
 def tables(plan: Plan) -> dict:
     result = {}
     for out in plan.fuzzy_outputs if plan.system == "mamdani" else ():
-        shapes = _unit_shapes(plan, out)
-        pl = all(s.type in mfn.PIECEWISE_LINEAR for s in shapes) and (
-            plan.aggregation in ("max", "sum") or (plan.aggregation == "probor" and plan.defuzzifier == "centroid")
-        )
-        segments = fixed = None
-        if pl and shapes:
-            segs, pts = [], {out.lo, out.hi}
-            for u, s in enumerate(shapes):
-                xs, ys = mfn.polyline(s, out.lo, out.hi)
-                pts.update(xs.tolist())
-                for i in range(len(xs) - 1):
-                    if xs[i + 1] > xs[i]:
-                        segs.append((u, xs[i], ys[i], xs[i + 1], ys[i + 1]))
-            segments = np.array(segs, dtype=float).reshape(-1, 5)
-            # crossings of segments of different units (the unclipped lines)
-            for i in range(len(segs)):
-                for j in range(i + 1, len(segs)):
-                    a, b = segs[i], segs[j]
-                    if a[0] == b[0]:
-                        continue
-                    left, right = max(a[1], b[1]), min(a[3], b[3])
-                    if right <= left:
-                        continue
-                    fa = lambda y, s=a: s[2] + (s[4] - s[2]) * (y - s[1]) / (s[3] - s[1])  # noqa: E731
-                    fb = lambda y, s=b: s[2] + (s[4] - s[2]) * (y - s[1]) / (s[3] - s[1])  # noqa: E731
-                    da, db = fa(left) - fb(left), fa(right) - fb(right)
-                    if da * db < 0:
-                        pts.add(left + (right - left) * da / (da - db))
-            fixed = np.array(sorted(pts))
+        shapes = tuple(out.terms[t].shape for t, _ in out.units)
+        pl = bool(shapes) and all(s.type in mfn.PIECEWISE_LINEAR for s in shapes)
+        if pl and (plan.aggregation in ("max", "sum") or plan.defuzzifier == "centroid"):
+            segs = segments(ROWS, [s.type for s in shapes], [s.params() for s in shapes], out.lo, out.hi)
+        else:
+            segs = None
         result[out.index] = ExactTables(
-            shapes, plan.implication, plan.aggregation, plan.defuzzifier, out.lo, out.hi, out.no_fire, segments, fixed
+            shapes, plan.implication, plan.aggregation, plan.defuzzifier, out.lo, out.hi, out.no_fire, segs
         )
     return result
 
 
+def breakpoints(xp, S, seg: Segments, lo: float, hi: float, clip: bool, max_aggregation: bool):
+    """[B, P] sorted breakpoints of the aggregated polyline for rows of unit strengths S [B, U],
+    ``clip`` under min implication (else prod), ``max_aggregation`` under max."""
+    B = S.shape[0]
+    cand = [xp.rows(seg.vertices, B)]
+    xlo, xhi = xp.minimum(seg.x0, seg.x1), xp.maximum(seg.x0, seg.x1)
+    dy = seg.y1 - seg.y0
+    if clip:
+        # where each segment meets a clip level: every unit's (max) or its own (sum, probor)
+        inv = (seg.x1 - seg.x0) / xp.safe(dy)
+        level = S[:, None, :] if max_aggregation else S[:, seg.unit][:, :, None]  # [B, n_seg, U or 1]
+        y = seg.x0[:, None] + (level - seg.y0[:, None]) * inv[:, None]
+        ok = (dy != 0)[:, None] & (y > xlo[:, None]) & (y < xhi[:, None])
+        cand.append(xp.where(ok, y, lo).reshape(B, -1))
+    if max_aggregation and len(seg.ia):
+        # where two units' segments cross: scaled by their strengths (prod), or as they are (min)
+        ia, ib = seg.ia, seg.ib
+        k = dy / xp.safe(seg.x1 - seg.x0)
+        ka, kb = k[ia], k[ib]
+        ca, cb = seg.y0[ia] - ka * seg.x0[ia], seg.y0[ib] - kb * seg.x0[ib]
+        sa, sb = (1.0, 1.0) if clip else (S[:, seg.unit[ia]], S[:, seg.unit[ib]])
+        den = sa * ka - sb * kb
+        y = (sb * cb - sa * ca) / xp.safe(den)
+        ok = (den != 0) & (y > xp.maximum(xlo[ia], xlo[ib])) & (y < xp.minimum(xhi[ia], xhi[ib]))
+        cand.append(xp.rows(y[ok], B) if clip else xp.where(ok, y, lo))  # unscaled: the crossings that exist
+    return xp.sort(xp.clip(xp.cat(cand), lo, hi))
+
+
+def centre(xp, moment, area, c):
+    """(c + moment / area, area > 0): the division never sees a zero area, so a gradient stays finite."""
+    fired = area > 0
+    return c + moment / xp.where(fired, area, 1.0), fired
+
+
+def pieces_value(xp, set_at, P, t: ExactTables):
+    """(value [B], fired [B]) of the set ``set_at`` evaluates, linear between the rows'
+    breakpoints P [B, K + 1] (a polynomial there under probabilistic OR)."""
+    a, b = P[:, :-1], P[:, 1:]
+    h = b - a
+    B, K = a.shape
+    c = (t.lo + t.hi) / 2
+    if t.aggregation == "probor":
+        # each clipped (or scaled) unit is linear between breakpoints, their probabilistic OR a
+        # polynomial of degree n_units: Gauss-Legendre of degree 2n - 1 >= units + 1 is exact
+        nodes, weights = np.polynomial.legendre.leggauss((len(t.shapes) + 3) // 2)
+        Y = a[:, :, None] + h[:, :, None] * xp.array((nodes + 1) / 2)
+        mu = set_at(Y.reshape(B, -1)).reshape(B, K, -1)
+        w = xp.array(weights / 2)
+        return centre(xp, xp.rowsum(h * ((mu * (Y - c)) @ w)), xp.rowsum(h * (mu @ w)), c)
+    mu = set_at(xp.cat([a + GL[0] * h, a + GL[1] * h]))
+    # the line through the two Gauss points, at the interval ends
+    d = (mu[:, K:] - mu[:, :K]) / (GL[1] - GL[0])
+    f0, f1 = mu[:, :K] - GL[0] * d, mu[:, :K] + (1 - GL[0]) * d
+    area = h * (f0 + f1) / 2
+    total = xp.rowsum(area)
+    if t.defuzzifier == "centroid":
+        moment = xp.rowsum(h * ((2 * (a - c) + (b - c)) * f0 + ((a - c) + 2 * (b - c)) * f1) / 6)
+        return centre(xp, moment, total, c)
+    if t.defuzzifier == "bisector":
+        return pieces_bisector(xp, a, h, f0, f1, area, total), total > 0
+    f0, f1 = ends_on_the_set(xp, a, b, f0, f1, set_at(P))
+    return pieces_max_set(xp, a, b, f0, f1, t.defuzzifier), xp.rowmax(xp.maximum(f0, f1))[:, 0] > 0
+
+
 def _aggregate(S, shapes, implication, aggregation, Y):
-    """mu at points Y [B, P] given unit strengths S [n_units, B]."""
+    """mu at points Y [B, P] given unit strengths S [B, n_units]."""
     acc = None
     for u, shape in enumerate(shapes):
         m = mfn.evaluate(shape, Y)
-        s = S[u][:, None]
+        s = S[:, u : u + 1]
         v = np.minimum(s, m) if implication == "min" else s * m
         if acc is None:
             acc = v
@@ -107,107 +174,21 @@ def _aggregate(S, shapes, implication, aggregation, Y):
     return acc
 
 
-def _row_breakpoints(S, t: ExactTables):
-    """[B, P] sorted breakpoints of the aggregated polyline for each row."""
-    B = S.shape[1]
-    seg = t.segments
-    unit, y0, v0, y1, v1 = (seg[:, k] for k in range(5))
-    cols = [np.broadcast_to(t.fixed, (B, len(t.fixed)))]
-    slope = np.where(v1 != v0, (y1 - y0) / np.where(v1 != v0, v1 - v0, 1.0), 0.0)
-    if t.implication == "min":
-        # where each segment meets each unit's clip level (own level; others' for max)
-        levels = S if t.aggregation == "max" else None
-        for u in range(S.shape[0]):
-            if levels is None:
-                mask = unit == u
-                lv = S[u][:, None]
-                y = y0[mask] + (lv - v0[mask]) * slope[mask]
-                lo, hi = y0[mask], y1[mask]
-            else:
-                lv = S[u][:, None]
-                y = y0 + (lv - v0) * slope
-                lo, hi = y0, y1
-            cols.append(np.where((y > lo) & (y < hi), y, t.lo))
-    elif t.aggregation == "max":
-        # s_a * line_a = s_b * line_b for segments of different units
-        n = len(seg)
-        ia, ib = np.triu_indices(n, 1)
-        keep = unit[ia] != unit[ib]
-        ia, ib = ia[keep], ib[keep]
-        if len(ia):
-            ka = np.where(y1[ia] > y0[ia], (v1[ia] - v0[ia]) / (y1[ia] - y0[ia]), 0.0)
-            kb = np.where(y1[ib] > y0[ib], (v1[ib] - v0[ib]) / (y1[ib] - y0[ib]), 0.0)
-            ca, cb = v0[ia] - ka * y0[ia], v0[ib] - kb * y0[ib]
-            sa, sb = S[unit[ia].astype(int)].T, S[unit[ib].astype(int)].T
-            den = sa * ka - sb * kb
-            with np.errstate(all="ignore"):
-                y = (sb * cb - sa * ca) / den
-            ok = (den != 0) & (y > np.maximum(y0[ia], y0[ib])) & (y < np.minimum(y1[ia], y1[ib]))
-            cols.append(np.where(ok, y, t.lo))
-    return np.sort(np.concatenate(cols, axis=1), axis=1)
-
-
-def _pieces(S, t: ExactTables):
-    """Per row: interval ends a, b [B, K] and the linear pieces' end values f0, f1."""
-    P = _row_breakpoints(S, t)
-    a, b = P[:, :-1], P[:, 1:]
-    h = b - a
-    g1, g2 = a + GL[0] * h, a + GL[1] * h
-    mu = _aggregate(S, t.shapes, t.implication, t.aggregation, np.concatenate([g1, g2], axis=1))
-    k = a.shape[1]
-    f1g, f2g = mu[:, :k], mu[:, k:]
-    # the line through the two Gauss points, at the interval ends
-    d = (f2g - f1g) / (GL[1] - GL[0])
-    f0 = f1g - GL[0] * d
-    f1 = f1g + (1 - GL[0]) * d
-    return a, b, h, f0, f1
-
-
-def _probor_centroid(S, t: ExactTables, out):
-    """Between the row's breakpoints each clipped (or scaled) unit is linear, so their
-    probabilistic OR is a polynomial of degree n_units: Gauss-Legendre with enough points
-    integrates its area and moment exactly."""
-    P = _row_breakpoints(S, t)
-    a, h = P[:, :-1], P[:, 1:] - P[:, :-1]
-    nodes, weights = np.polynomial.legendre.leggauss((len(t.shapes) + 3) // 2)  # degree 2n-1 >= units + 1
-    Y = a[:, :, None] + h[:, :, None] * ((nodes + 1) / 2)
-    B, K, n = Y.shape
-    mu = _aggregate(S, t.shapes, t.implication, t.aggregation, Y.reshape(B, K * n)).reshape(B, K, n)
-    c = (t.lo + t.hi) / 2
-    total = (h * (mu @ (weights / 2))).sum(axis=1)
-    moment = (h * ((mu * (Y - c)) @ (weights / 2))).sum(axis=1)
-    fired = total > 0
-    out[...] = np.where(fired, c + moment / np.where(fired, total, 1.0), t.no_fire)
-    return out
-
-
 def evaluate(S, t: ExactTables, out):
+    """Output values into ``out`` [B] from unit strengths S [n_units, B]."""
+    S = S.T
     if t.segments is None:
-        return _smooth(S, t, out)
-    if t.aggregation == "probor":
-        return _probor_centroid(S, t, out)
-    a, b, h, f0, f1 = _pieces(S, t)
-    area = h * (f0 + f1) / 2
-    total = area.sum(axis=1)
-    fired = total > 0
-    method = t.defuzzifier
-    if method == "centroid":
-        c = (t.lo + t.hi) / 2
-        moment = (h * ((2 * (a - c) + (b - c)) * f0 + ((a - c) + 2 * (b - c)) * f1) / 6).sum(axis=1)
-        value = c + moment / np.where(fired, total, 1.0)
-    elif method == "bisector":
-        value = pieces_bisector(ROWS, a, h, f0, f1, area, total)
+        a, h, f = adaptive(S, t)
+        value, fired = mesh_max_set(S, t, a, h, f) if t.defuzzifier in MAX_SET else mesh_value(ROWS, a, h, f, t)
     else:
-        at = _aggregate(S, t.shapes, t.implication, t.aggregation, np.concatenate([a[:, :1], b], axis=1))
-        f0, f1 = ends_on_the_set(ROWS, a, b, f0, f1, at)
-        value = pieces_max_set(ROWS, a, b, f0, f1, method)
-        fired = np.maximum(f0, f1).max(axis=1) > 0
+        P = breakpoints(ROWS, S, t.segments, t.lo, t.hi, t.implication == "min", t.aggregation == "max")
+        value, fired = pieces_value(ROWS, lambda Y: _aggregate(S, t.shapes, t.implication, t.aggregation, Y), P, t)
     out[...] = np.where(fired, value, t.no_fire)
     return out
 
 
 class NumpyRows(mfn.NumpyOps):
-    """Row-wise operations on [B, K] arrays, for the defuzzifiers written once over ``xp``
+    """Row-wise operations on [B, K] arrays, for the code written once over ``xp``
     (torch: ``interpret_torch.TorchRows``)."""
 
     sqrt = staticmethod(np.sqrt)
@@ -238,6 +219,15 @@ class NumpyRows(mfn.NumpyOps):
         return np.concatenate(xs, axis=1)
 
     @staticmethod
+    def sort(x):
+        return np.sort(x, axis=1)
+
+    @staticmethod
+    def rows(v, B):
+        """A vector [n] as B equal rows [B, n]."""
+        return np.broadcast_to(v, (B, len(v)))
+
+    @staticmethod
     def first(mask):
         """Each row's first True (0 where none)."""
         return np.argmax(mask, axis=1)
@@ -246,6 +236,15 @@ class NumpyRows(mfn.NumpyOps):
     def pick(x, k):
         """x[row, k[row]] for each row."""
         return x[np.arange(x.shape[0]), k]
+
+    def vector(self, values):
+        return np.array(values, dtype=float)
+
+    def index(self, values):
+        return np.asarray(values, dtype=np.intp)
+
+    array = vector
+    detach = numpy = staticmethod(np.asarray)  # numpy values have no gradient to leave behind
 
 
 ROWS = NumpyRows()
@@ -315,12 +314,11 @@ def pieces_max_set(xp, a, b, f0, f1, method):
     return choice
 
 
-def adaptive(S, t: ExactTables):
-    """Adaptive Simpson over a mesh shared by the chunk's rows: (area [B], first moment about the
-    range's centre [B], the accepted intervals (a, b), and the set at each one's five points,
-    [B, 5 n] per depth). The torch
-    backend integrates on the same intervals, so the two agree to rounding."""
-    B = S.shape[1]
+def adaptive(S, t: ExactTables, tolerance: float = SMOOTH_TOLERANCE):
+    """Adaptive Simpson over a mesh shared by the rows S [B, U]: the accepted intervals in order,
+    left ends a [K] and widths h [K], and the set at each one's five equally spaced points f
+    [B, K, 5]. The torch backend integrates on the same intervals, so the two agree to rounding."""
+    B = S.shape[0]
     lo, hi = t.lo, t.hi
     c = (lo + hi) / 2
     # Start from a mesh that contains every term's parameters (and a few widths around a
@@ -334,13 +332,11 @@ def adaptive(S, t: ExactTables):
             marks.update(centre + k * abs(w) for k in (-6, -3, -1, 1, 3, 6))
     edges = np.unique(np.concatenate([np.linspace(lo, hi, 129), [m for m in marks if lo <= m <= hi]]))
     a, b = edges[:-1], edges[1:]
-    area = np.zeros(B)
-    moment = np.zeros(B)
     mesh_f, done_a, done_b = [], [], []
     # each row's error relative to its set's height (at most its strengths' sum), so a rule fired
     # at 1e-9 gets its centroid as accurately as one fired at 1; capped at 1: no row is refined
     # less than an error absolute to the range asks
-    height = np.minimum(S.sum(axis=0), 1.0)
+    height = np.minimum(S.sum(axis=1), 1.0)
     height = np.where(height > 0, height, 1.0)[:, None]
     for depth in range(MAX_DEPTH + 1):
         m = (a + b) / 2
@@ -349,56 +345,51 @@ def adaptive(S, t: ExactTables):
         n = len(a)
         fa, flm, fm, frm, fb = (f[:, k * n : (k + 1) * n] for k in range(5))
         h = b - a
+        # Simpson on the interval and on its halves, for the area and the moment about c
         coarse = h / 6 * (fa + 4 * fm + fb)
         fine = h / 12 * (fa + 4 * flm + 2 * fm + 4 * frm + fb)
         ya, ylm, ym, yrm, yb = a - c, (a + m) / 2 - c, m - c, (m + b) / 2 - c, b - c
         coarse_m = h / 6 * (ya * fa + 4 * ym * fm + yb * fb)
         fine_m = h / 12 * (ya * fa + 4 * ylm * flm + 2 * ym * fm + 4 * yrm * frm + yb * fb)
         err = (np.maximum(np.abs(fine - coarse), np.abs(fine_m - coarse_m)) / height).max(axis=0) / 15
-        ok = (err <= SMOOTH_TOLERANCE * h) | (depth == MAX_DEPTH)
-        area += (fine[:, ok] + (fine[:, ok] - coarse[:, ok]) / 15).sum(axis=1)
-        moment += (fine_m[:, ok] + (fine_m[:, ok] - coarse_m[:, ok]) / 15).sum(axis=1)
+        ok = (err <= tolerance * h) | (depth == MAX_DEPTH)
         done_a.append(a[ok])
         done_b.append(b[ok])
-        mesh_f.append(f.reshape(B, 5, n)[:, :, ok].transpose(0, 2, 1).reshape(B, -1))
+        mesh_f.append(f.reshape(B, 5, n)[:, :, ok].transpose(0, 2, 1))
         a, b = a[~ok], b[~ok]
         if a.size == 0:
             break
         mid = (a + b) / 2
         a, b = np.concatenate([a, mid]), np.concatenate([mid, b])
-    return area, moment, (np.concatenate(done_a), np.concatenate(done_b)), mesh_f
-
-
-def _smooth(S, t: ExactTables, out):
-    c = (t.lo + t.hi) / 2
-    area, moment, intervals, mesh_f = adaptive(S, t)
-    method = t.defuzzifier
-    if method == "centroid":
-        fired = area > 0
-        value = c + moment / np.where(fired, area, 1.0)
-    elif method == "bisector":
-        value, _, _ = mesh_bisector(*sorted_mesh(intervals, mesh_f))
-        fired = area > 0
-    else:
-        value, fired = mesh_max_set(S, t, *sorted_mesh(intervals, mesh_f))
-    out[...] = np.where(fired, value, t.no_fire)
-    return out
-
-
-def sorted_mesh(intervals, mesh_f):
-    """The accepted intervals in order: left ends a [K], widths h [K], and the set at each one's
-    five equally spaced points f [B, K, 5]."""
-    a, b = intervals
+    a, b = np.concatenate(done_a), np.concatenate(done_b)
     order = np.argsort(a, kind="stable")
-    f = np.concatenate(mesh_f, axis=1).reshape(mesh_f[0].shape[0], len(a), 5)
-    return a[order], (b - a)[order], f[:, order]
+    return a[order], (b - a)[order], np.concatenate(mesh_f, axis=1)[:, order]
 
 
+FIVE = np.linspace(0.0, 1.0, 5)
+BOOLE = np.array([7.0, 32.0, 12.0, 32.0, 7.0]) / 90
 # The quartic through an interval's five points, integrated from its left end to a fraction t of
 # it: sum_j f_j * sum_m QUARTIC[m, j] t^(m+1) / (m+1), in units of the interval's width. At t = 1
 # it is Boole's rule, the adaptive mesh's area, so the running area is continuous.
-QUARTIC = np.linalg.inv(np.vander(np.linspace(0.0, 1.0, 5), 5, increasing=True))
-BOOLE = np.array([7.0, 32.0, 12.0, 32.0, 7.0]) / 90
+QUARTIC = np.linalg.inv(np.vander(FIVE, 5, increasing=True))
+
+
+def mesh_integrals(xp, a, h, f, c):
+    """Boole's rule on the mesh (a, h [K], the set at each interval's five points f [B, K, 5]):
+    each interval's area [B, K], and the first moment about ``c`` [B]."""
+    boole = xp.array(BOOLE)
+    moment = xp.rowsum(h * ((f * (a[:, None] + h[:, None] * xp.array(FIVE) - c)) @ boole))
+    return h * (f @ boole), moment
+
+
+def mesh_value(xp, a, h, f, t: ExactTables):
+    """(value [B], fired [B]): the centroid or the bisector of the set on the mesh."""
+    c = (t.lo + t.hi) / 2
+    pieces, moment = mesh_integrals(xp, a, h, f, c)
+    area = xp.rowsum(pieces)
+    if t.defuzzifier == "centroid":
+        return centre(xp, moment, area, c)
+    return mesh_bisector(xp, a, h, f, pieces, area), area > 0
 
 
 def quartic_area(coef, t):
@@ -406,24 +397,30 @@ def quartic_area(coef, t):
     return sum(coef[..., m] * t ** (m + 1) / (m + 1) for m in range(5))
 
 
-def mesh_bisector(a, h, f):
+def mesh_bisector(xp, a, h, f, pieces, area):
     """Where the running area reaches half the total, per row: the interval where it does
-    (Boole's areas) and, inside it, the root of its quartic's running area by bisection.
-    Returns (value [B], interval index k [B], fraction t [B])."""
-    areas = h * (f @ BOOLE)
-    cum = np.cumsum(areas, axis=1)
+    (Boole's areas ``pieces``) and, inside it, the root of its quartic's running area, found by
+    bisection on the values (numpy); one Newton step on them carries the gradient (the implicit
+    derivative of "the running area is half the total"), the step itself at rounding level."""
+    hv, fv = xp.numpy(h), xp.numpy(f)
+    cum = np.cumsum(xp.numpy(pieces), axis=1)
     half = cum[:, -1] / 2
     k = np.argmax(cum >= half[:, None], axis=1)
-    rows = np.arange(f.shape[0])
-    need = (half - np.where(k > 0, cum[rows, np.maximum(k - 1, 0)], 0.0)) / h[k]
-    coef = f[rows, k] @ QUARTIC.T
+    rows = np.arange(fv.shape[0])
+    need = (half - np.where(k > 0, cum[rows, np.maximum(k - 1, 0)], 0.0)) / hv[k]
+    coef = fv[rows, k] @ QUARTIC.T
     left, right = np.zeros_like(need), np.ones_like(need)
     for _ in range(60):  # 2^-60 of an interval: below rounding
         mid = (left + right) / 2
         below = quartic_area(coef, mid) < need
         left, right = np.where(below, mid, left), np.where(below, right, mid)
-    frac = (left + right) / 2
-    return a[k] + frac * h[k], k, frac
+    frac = xp.array((left + right) / 2)
+    k, rows = xp.index(k), xp.index(rows)
+    coef = f[rows, k] @ xp.array(QUARTIC.T)  # [B, 5]
+    reached = xp.where(k > 0, xp.pick(xp.cumsum(pieces), k - 1), 0.0) + h[k] * quartic_area(coef, frac)
+    density = xp.detach(sum(coef[:, m] * frac**m for m in range(5)))
+    step = (area / 2 - reached) / xp.where(density > 0, density, 1.0)
+    return a[k] + frac * h[k] + xp.where(density > 0, step, 0.0)
 
 
 def mesh_max_set(S, t: ExactTables, a, h, f):
@@ -432,11 +429,11 @@ def mesh_max_set(S, t: ExactTables, a, h, f):
     below it, and the edges of each run of points at that level found by bisection, so plateaus
     count by their length and their edges are exact, whatever the mesh spacing. Returns
     (value [B], fired [B])."""
-    B = S.shape[1]
+    B = S.shape[0]
     # each point once: an interval's left end is the previous one's right end
-    xs = np.concatenate([a[:1], (a[:, None] + h[:, None] * np.linspace(0.25, 1.0, 4)).reshape(-1)])
+    xs = np.concatenate([a[:1], (a[:, None] + h[:, None] * FIVE[1:]).reshape(-1)])
     fs = np.concatenate([f[:, 0, :1], f[:, :, 1:].reshape(B, -1)], axis=1)
-    mu = lambda rows, y: _aggregate(S[:, rows], t.shapes, t.implication, t.aggregation, y[:, None])[:, 0]  # noqa: E731
+    mu = lambda rows, y: _aggregate(S[rows], t.shapes, t.implication, t.aggregation, y[:, None])[:, 0]  # noqa: E731
     rows = np.arange(B)
     k = np.argmax(fs, axis=1)
     lo, hi = xs[np.maximum(k - 1, 0)], xs[np.minimum(k + 1, len(xs) - 1)]

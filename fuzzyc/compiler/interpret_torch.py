@@ -24,7 +24,7 @@ import dataclasses
 import numpy as np
 import torch
 
-from fuzzyc.compiler import exact_per_row, lowered, torch_exact_per_row
+from fuzzyc.compiler import exact_per_row, lowered
 from fuzzyc.compiler import membership_array as mfa
 from fuzzyc.compiler.defuzzify import MATLAB_DEFUZZIFIERS
 from fuzzyc.compiler.input_policy import InputPolicies
@@ -34,7 +34,6 @@ from fuzzyc.compiler.lowered import DEFUZZIFIERS, EXPR_OPS, NODE_OPS, OUTPUT_KIN
 from fuzzyc.compiler.plan import Plan
 
 CHUNK = 4096
-GL = exact_per_row.GL
 MEMBERSHIP_SHAPES = frozenset(mfa.FUNCTIONS)
 """The shapes the torch kernel evaluates (``fuzzyc fit`` refuses a term of any other)."""
 
@@ -99,11 +98,22 @@ class TorchRows(TorchOps):
     isfinite = staticmethod(torch.isfinite)
 
     rowsum = staticmethod(lambda x: x.sum(dim=1))
+    sort = staticmethod(lambda x: torch.sort(x, dim=1).values)
+    rows = staticmethod(lambda v, B: v.expand(B, -1))
+    index = staticmethod(lambda v: torch.as_tensor(np.asarray(v, dtype=np.int64)))
+    detach = staticmethod(lambda x: x.detach())
+    numpy = staticmethod(lambda x: x.detach().cpu().numpy())
     rowmax = staticmethod(lambda x: x.amax(dim=1, keepdim=True))
     rowmin = staticmethod(lambda x: x.amin(dim=1, keepdim=True))
     rowany = staticmethod(lambda x: x.any(dim=1))
     cumsum = staticmethod(lambda x: torch.cumsum(x, dim=1))
     cat = staticmethod(lambda xs: torch.cat(xs, dim=1))
+
+    def vector(self, values):
+        return torch.stack([self._t(v) for v in values])
+
+    def array(self, v):
+        return torch.as_tensor(np.asarray(v, dtype=np.float64), dtype=self.dtype)
 
     @staticmethod
     def first(mask):
@@ -412,122 +422,30 @@ class TorchKernel:
         return value + torch.zeros(X.shape[1], dtype=self.dtype)
 
     def _exact(self, o, data, X, S, OUT):
+        """Exact mode through ``exact_per_row``'s code on ``TorchRows``: the closed forms between
+        breakpoints of piecewise-linear sets, numpy's adaptive mesh for the others."""
         units, groups, shapes, keys = data
-        S = S[units].T  # [B, U]
+        S, t = S[units].T, self._exact_tables[o]  # [B, U]
         params = [self.membership[k] for k in keys]
-        t = self._exact_tables[o]
-        out = self.plan.outputs[o]
-        if t.segments is None:
-            return self._exact_mesh(S, groups, params, out, t)
-        lo, hi = out.lo, out.hi
-        B = S.shape[0]
-        segs = []  # (unit, x0, y0, x1, y1) as tensors
-        points = [torch.tensor([lo, hi], dtype=self.dtype)]
-        edge = torch.tensor([lo - 1.0, hi + 1.0], dtype=self.dtype)
-        for u, (s, prm) in enumerate(zip(shapes, params)):
-            vs = [(x, torch.as_tensor(y, dtype=self.dtype)) for x, y in mfa.vertices(s, prm)]
-            # beyond its ends a shape keeps its end values: flat segments out to the range ends
-            vs = [(torch.minimum(vs[0][0], edge[0]), vs[0][1])] + vs + [(torch.maximum(vs[-1][0], edge[1]), vs[-1][1])]
-            points.append(torch.stack([v[0] for v in vs]))
-            for (x0, y0), (x1, y1) in zip(vs[:-1], vs[1:]):
-                segs.append((u, x0, y0, x1, y1))
-        cand = [torch.cat(points).clamp(lo, hi).expand(B, -1)]
-        levels = S  # [B, U]
-        # all segments at once (one op per step, not one per segment or pair)
-        unit = torch.tensor([sg[0] for sg in segs])
-        x0, y0, x1, y1 = (torch.stack([sg[k] for sg in segs]) for k in range(1, 5))
-        dy = y1 - y0
-        xlo, xhi = torch.minimum(x0, x1), torch.maximum(x0, x1)
-        if not self.impl_prod:
-            # where each segment meets a clip level: every unit's (max) or its own (sum, probor)
-            inv = (x1 - x0) / _safe(dy)
-            lv = levels[:, None, :] if self.aggregation == 0 else levels[:, unit][:, :, None]
-            y = x0[None, :, None] + (lv - y0[None, :, None]) * inv[None, :, None]  # [B, n_seg, U or 1]
-            ok = (dy != 0)[None, :, None] & (y > xlo[None, :, None]) & (y < xhi[None, :, None])
-            cand.append(torch.where(ok, y, torch.full_like(y, lo)).reshape(B, -1))
-        if self.aggregation == 0:
-            # where two units' (scaled) segments cross
-            ia, ib = torch.triu_indices(len(segs), len(segs), 1)
-            keep = unit[ia] != unit[ib]
-            ia, ib = ia[keep], ib[keep]
-            if len(ia):
-                k = dy / _safe(x1 - x0)
-                ka, kb = k[ia], k[ib]
-                ca, cb = y0[ia] - ka * x0[ia], y0[ib] - kb * x0[ib]
-                if self.impl_prod:
-                    sa, sb = levels[:, unit[ia]], levels[:, unit[ib]]
-                else:  # unscaled segments: the crossings are the same for every row
-                    sa = sb = torch.ones((1, len(ia)), dtype=self.dtype)
-                den = sa * ka - sb * kb
-                y = (sb * cb - sa * ca) / _safe(den)
-                ok = (den != 0) & (y > torch.maximum(xlo[ia], xlo[ib])) & (y < torch.minimum(xhi[ia], xhi[ib]))
-                if self.impl_prod:
-                    cand.append(torch.where(ok, y, torch.full_like(y, lo)))
-                else:  # keep only the crossings that exist: fewer breakpoints per row
-                    cand.append(y[ok][None, :].expand(B, -1))
-        P = torch.sort(torch.cat([c if c.ndim == 2 else c[:, None] for c in cand], dim=1).clamp(lo, hi), dim=1).values
-        a, b = P[:, :-1], P[:, 1:]
-        h = b - a
-        c = (lo + hi) / 2
-        no_fire = torch.full((B,), out.no_fire, dtype=self.dtype)
-        if self.aggregation == 2:
-            # between breakpoints a polynomial of degree n_units: Gauss-Legendre, exact
-            nodes, weights = np.polynomial.legendre.leggauss((len(shapes) + 3) // 2)
-            nodes, weights = self._f((nodes + 1) / 2), self._f(weights / 2)
-            Y = a[:, :, None] + h[:, :, None] * nodes  # [B, K, n]
-            K, n = Y.shape[1], Y.shape[2]
-            mu = self._aggregate(S, self._unit_mu(groups, Y.reshape(B, K * n))).reshape(B, K, n)
-            area = (h * (mu @ weights)).sum(dim=1)
-            moment = (h * ((mu * (Y - c)) @ weights)).sum(dim=1)
-            return _centre(moment, area, no_fire, c)
-        G = torch.cat([a + GL[0] * h, a + GL[1] * h], dim=1)  # [B, 2K]
-        mu = self._aggregate(S, self._unit_mu(groups, G))  # [B, 2K]
-        K = a.shape[1]
-        f1, f2 = mu[:, :K], mu[:, K:]
-        method = DEFUZZIFIERS[self.defuzzifier]
-        if method == "centroid":
-            area = (h * (f1 + f2) / 2).sum(dim=1)
-            moment = (h * ((G[:, :K] - c) * f1 + (G[:, K:] - c) * f2) / 2).sum(dim=1)
-            return _centre(moment, area, no_fire, c)
-        # the line through the two Gauss points, at the interval ends (as exact_per_row._pieces)
-        d = (f2 - f1) / (GL[1] - GL[0])
-        e0, e1 = f1 - GL[0] * d, f1 + (1 - GL[0]) * d
-        pieces = h * (e0 + e1) / 2
-        total = pieces.sum(dim=1)
-        if method == "bisector":
-            return torch.where(
-                total > 0, exact_per_row.pieces_bisector(self._ops, a, h, e0, e1, pieces, total), no_fire
-            )
-        at = self._aggregate(S, self._unit_mu(groups, P))  # the set at the breakpoints
-        e0, e1 = exact_per_row.ends_on_the_set(self._ops, a, b, e0, e1, at)
-        fired = torch.maximum(e0, e1).amax(dim=1) > 0
-        return torch.where(fired, exact_per_row.pieces_max_set(self._ops, a, b, e0, e1, method), no_fire)
-
-    def _exact_mesh(self, S, groups, params, out, t):
-        """Smooth terms (or probor with a defuzzifier other than the centroid): Boole's rule on
-        the mesh numpy's adaptive Simpson settles on for these rows and parameters."""
+        xp = self._ops
+        if t.segments is not None:
+            segments = exact_per_row.segments(xp, shapes, params, t.lo, t.hi)
+            P = exact_per_row.breakpoints(xp, S, segments, t.lo, t.hi, not self.impl_prod, self.aggregation == 0)
+            value, fired = exact_per_row.pieces_value(xp, lambda Y: self._aggregate(S, self._unit_mu(groups, Y)), P, t)
+            return torch.where(fired, value, self._no_fire(o, X.shape[1]))
+        # the mesh is built on the current parameters' values, detached: where a mesh interval
+        # starts changes no integral, so the gradient flows through the integrand alone
         current = []
         for s, prm in zip(t.shapes, params):
             values = [float(v) for v in prm.detach().tolist()]
             current.append(s if values == [float(v) for v in s.params()] else s.from_params(values))
-        mesh_tables = dataclasses.replace(t, shapes=tuple(current))
-        S_np = S.detach().cpu().numpy().T.astype(float)
-        _, _, intervals, mesh_f = exact_per_row.adaptive(S_np, mesh_tables)
-        mesh = exact_per_row.sorted_mesh(intervals, mesh_f)
-        B = S.shape[0]
-        no_fire = torch.full((B,), out.no_fire, dtype=self.dtype)
-        method = DEFUZZIFIERS[self.defuzzifier]
-        if method in ("mom", "som", "lom"):  # positions on the set, read in numpy: no gradient
-            value, fired = exact_per_row.mesh_max_set(S_np, mesh_tables, *mesh)
-            return torch.where(torch.as_tensor(fired), torch.as_tensor(value, dtype=self.dtype), no_fire)
-        a, h = self._f(mesh[0]), self._f(mesh[1])
-        pts = a[None, :] + h[None, :] * torch.linspace(0.0, 1.0, 5, dtype=self.dtype)[:, None]  # [5, K]
-        mu = self._aggregate(S, self._unit_mu(groups, pts.reshape(-1))[None]).reshape(B, 5, -1)
-        boole = self._f(exact_per_row.BOOLE)
-        pieces = h * torch.einsum("bjk,j->bk", mu, boole)
-        area = pieces.sum(dim=1)
-        if method == "centroid":
-            c = (out.lo + out.hi) / 2
-            moment = (mu * (boole[:, None] * h[None, :] * (pts - c))).sum(dim=(1, 2))
-            return _centre(moment, area, no_fire, c)
-        return torch.where(area > 0, torch_exact_per_row.mesh_bisector(mesh, mu, h, pieces, area), no_fire)
+        t = dataclasses.replace(t, shapes=tuple(current))
+        S_np = S.detach().cpu().numpy().astype(float)
+        a, h, f = exact_per_row.adaptive(S_np, t)
+        if t.defuzzifier in exact_per_row.MAX_SET:  # positions on the set, read in numpy: no gradient
+            value, fired = (torch.as_tensor(v) for v in exact_per_row.mesh_max_set(S_np, t, a, h, f))
+        else:
+            pts = self._f(a[:, None] + h[:, None] * exact_per_row.FIVE)  # [K, 5]
+            f = self._aggregate(S, self._unit_mu(groups, pts.reshape(-1))[None]).reshape(S.shape[0], *pts.shape)
+            value, fired = exact_per_row.mesh_value(xp, self._f(a), self._f(h), f, t)
+        return torch.where(fired, value.to(self.dtype), self._no_fire(o, X.shape[1]))
