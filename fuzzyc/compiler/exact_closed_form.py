@@ -1,8 +1,8 @@
-"""Exact mode: the true centroid (and other defuzzifiers) of the aggregated output set.
+"""Exact mode's closed forms of the centroid (the lowered form's ``bands``).
 
-Fast closed form (``bands``), for min implication with max aggregation over piecewise-linear
-terms: ``max`` over terms is an inclusion-exclusion sum of ``min`` over the term subsets that
-overlap, and for one subset with polyline ``v`` (the min of its members),
+Min implication with max aggregation over piecewise-linear terms: ``max`` over terms is an
+inclusion-exclusion sum of ``min`` over the term subsets that overlap (are nonzero together
+somewhere), and for one subset with polyline ``v`` (the min of its members),
 
     G(s) = integral of w(y) * min(s, v(y)) dy = integral_0^s W(lambda) dlambda,
 
@@ -10,27 +10,24 @@ where ``W(lambda)`` (the measure of ``{v > lambda}``, weighted by 1 or y) is lin
 in ``lambda`` between consecutive vertex heights of ``v``. So ``G`` is a sum of polynomial
 *bands*: ``sum_i Q_i(clip(s - h_i, 0, h_{i+1} - h_i))``, cubic at most, and the whole centroid
 is one matrix product over ``[u, u^2, u^3]``. Prod implication with sum aggregation is linear in
-the term strengths (one band per term, any shape; areas by adaptive quadrature).
-
-Everything else (other operator pairs, bisector, mom, som, lom, smooth shapes) goes through
-``rows``: per row, the aggregated set is evaluated between its breakpoints (vertices,
-intersections and clip points, found per row) with 2-point Gauss-Legendre, which is exact for a
-linear piece; smooth shapes get an adaptive composite rule instead, with error bound
-``SMOOTH_TOLERANCE`` (absolute, on each integral, relative to the output range).
+the term strengths (one band per term, any shape; a smooth one's area on ``exact_per_row``'s
+adaptive mesh, to ``SMOOTH_TOLERANCE`` of the range). Everything else: ``exact_per_row``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from itertools import combinations
 
 import numpy as np
 
-from fuzzyc.compiler import inclusion_exclusion as ie
+from fuzzyc.compiler import exact_per_row as per_row
 from fuzzyc.compiler import membership_array as mfn
+from fuzzyc.compiler.exact_per_row import ROWS
 
 SMOOTH_TOLERANCE = 1e-12
 FLAT = 1e-12  # membership slopes below this count as flat steps
+MAX_SUBSETS = 64
+"""Past this many overlapping subsets a closed form is not worth it (it grows as 2^overlap)."""
 
 
 @dataclass(frozen=True)
@@ -48,46 +45,21 @@ class Bands:
     center: float
 
 
-def _on_line(x, x0, y0, x1, y1):
-    """The height at ``x`` of the line through (x0, y0) and (x1, y1)."""
-    return y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+def _segments(shapes, lo, hi):
+    """The polyline ``min`` of several piecewise-linear shapes, as (y0, v0, y1, v1) pieces
+    without kinks inside: between consecutive vertices and crossings, each shape's segment there
+    read at the piece's ends."""
+    seg = per_row.segments(ROWS, [s.type for s in shapes], [s.params() for s in shapes], lo, hi)
+    cuts = np.unique(per_row.breakpoints(ROWS, np.ones((1, len(shapes))), seg, lo, hi, False, True))
+    y0, y1 = cuts[:-1], cuts[1:]
+    mid = (y0 + y1)[:, None] / 2
+    under = (seg.x0 <= mid) & (mid <= seg.x1)  # [piece, segment]: one segment of each shape
 
+    def at(y):
+        line = seg.y0 + (seg.y1 - seg.y0) * (y[:, None] - seg.x0) / (seg.x1 - seg.x0)
+        return np.maximum(np.where(under, line, np.inf).min(axis=1), 0.0)
 
-def _segments(polys, lo, hi):
-    """The polyline ``min`` of several polylines, as (y0, v0, y1, v1) pieces without kinks inside."""
-    cuts = {lo, hi}
-    pieces = []
-    for xs, ys in polys:
-        cuts.update(float(x) for x in xs)
-        pieces.append([(xs[i], ys[i], xs[i + 1], ys[i + 1]) for i in range(len(xs) - 1) if xs[i + 1] > xs[i]])
-    # intersections of segments of different polylines
-    for a, b in combinations(range(len(pieces)), 2):
-        for x0, y0, x1, y1 in pieces[a]:
-            for u0, w0, u1, w1 in pieces[b]:
-                left, right = max(x0, u0), min(x1, u1)
-                if right <= left:
-                    continue
-                da = _on_line(left, x0, y0, x1, y1) - _on_line(left, u0, w0, u1, w1)
-                db = _on_line(right, x0, y0, x1, y1) - _on_line(right, u0, w0, u1, w1)
-                if da * db < 0:
-                    cuts.add(left + (right - left) * da / (da - db))
-    cuts = sorted(c for c in cuts if lo <= c <= hi)
-    out = []
-    for y0, y1 in zip(cuts[:-1], cuts[1:]):
-        if y1 <= y0:
-            continue
-        mid = (y0 + y1) / 2
-        v0 = v1 = np.inf
-        for seg in pieces:
-            found = next(((a, b, c, d) for (a, b, c, d) in seg if a <= mid <= c), None)
-            if found is None:
-                v0 = v1 = 0.0
-                break
-            a, b, c, d = found
-            v0 = min(v0, b + (d - b) * (y0 - a) / (c - a))
-            v1 = min(v1, b + (d - b) * (y1 - a) / (c - a))
-        out.append((y0, max(v0, 0.0), y1, max(v1, 0.0)))
-    return out
+    return list(zip(y0.tolist(), at(y0).tolist(), y1.tolist(), at(y1).tolist()))
 
 
 def _bands_of(segments, center):
@@ -105,22 +77,15 @@ def _bands_of(segments, center):
                 # A near-flat piece is a step: its slope terms would overflow (r*r) and the
                 # band it spans is at most FLAT high, so the centroid moves by < FLAT * width.
                 continue
-            elif v1 > v0:  # rising: {v > lambda} is (p, y1]
+            else:  # {v > lambda} runs from where the piece crosses lambda to its high end
                 r = (y1 - y0) / (v1 - v0)
-                p0 = y0 + (h - v0) * r
-                l0 += y1 - p0
-                l1 -= r
-                m0 += (y1 * y1 - p0 * p0) / 2
-                m1 -= p0 * r
-                m2 -= r * r / 2
-            else:  # falling: {v > lambda} is [y0, q)
-                r = (y1 - y0) / (v1 - v0)
-                q0 = y0 + (h - v0) * r
-                l0 += q0 - y0
-                l1 += r
-                m0 += (q0 * q0 - y0 * y0) / 2
-                m1 += q0 * r
-                m2 += r * r / 2
+                cross = y0 + (h - v0) * r
+                a, b = (cross, y1) if v1 > v0 else (y0, cross)
+                l0 += b - a
+                l1 -= abs(r)
+                m0 += (b * b - a * a) / 2
+                m1 -= cross * abs(r)
+                m2 -= abs(r) * r / 2
         rows.append((h, top - h, (l0, l1 / 2, 0.0), (m0, m1 / 2, m2 / 3)))
     return rows
 
@@ -129,21 +94,20 @@ def min_max_bands(units_shapes, lo: float, hi: float) -> Bands | None:
     """Bands for min implication + max aggregation over polyline terms; None if not applicable."""
     if not all(s.type in mfn.PIECEWISE_LINEAR for s in units_shapes):
         return None
-    polys = [mfn.polyline(s, lo, hi) for s in units_shapes]
     center = (lo + hi) / 2
 
     def overlap(units):  # the polyline min of the subset, where it has area (singletons always)
-        segs = _segments([polys[u] for u in units], lo, hi)
+        segs = _segments([units_shapes[u] for u in units], lo, hi)
         return segs if len(units) == 1 or any(max(v0, v1) > 0 for _, v0, _, v1 in segs) else None
 
-    found = ie.overlapping_subsets(len(polys), overlap)
+    found = _overlapping_subsets(len(units_shapes), overlap)
     if found is None:
         return None
     pairs = tuple(units for units, _ in found if len(units) > 1)
     subset_index = {units: i for i, (units, _) in enumerate(found)}
     sub, h0, width, area, moment = [], [], [], [], []
     for units, segs in found:
-        sign = ie.sign(units)
+        sign = 1.0 if len(units) % 2 else -1.0  # inclusion-exclusion
         for h, w, a, m in _bands_of(segs, center):
             sub.append(subset_index[units])
             h0.append(h)
@@ -176,44 +140,33 @@ def linear_bands(units_shapes, lo: float, hi: float) -> Bands:
 def integrals(shape, lo, hi, center):
     """(area, moment about center) of a membership over [lo, hi]."""
     if shape.type in mfn.PIECEWISE_LINEAR:
-        xs, ys = mfn.polyline(shape, lo, hi)
-        h = np.diff(xs)
-        a = float(np.sum(h * (ys[:-1] + ys[1:]) / 2))
-        x0, x1 = xs[:-1] - center, xs[1:] - center
-        m = float(np.sum(h * ((2 * x0 + x1) * ys[:-1] + (x0 + 2 * x1) * ys[1:]) / 6))
-        return a, m
+        y0, v0, y1, v1 = np.array(_segments([shape], lo, hi)).T
+        h, x0, x1 = y1 - y0, y0 - center, y1 - center
+        return float(np.sum(h * (v0 + v1) / 2)), float(np.sum(h * ((2 * x0 + x1) * v0 + (x0 + 2 * x1) * v1) / 6))
     if shape.type == "singleton":
         return 0.0, 0.0
-    f = lambda y: mfn.evaluate(shape, y)  # noqa: E731
-    return adaptive(f, lo, hi, center)
+    one = per_row.ExactTables((shape,), "prod", "sum", "centroid", lo, hi, 0.0, None)
+    mesh = per_row.adaptive(np.ones((1, 1)), one, SMOOTH_TOLERANCE)
+    pieces, moment = per_row.mesh_integrals(ROWS, *mesh, center)
+    return float(pieces.sum()), float(moment[0])
 
 
-def adaptive(f, lo, hi, center, tol=SMOOTH_TOLERANCE, depth=40):
-    """Adaptive Simpson for (integral f, integral (y - center) f) over [lo, hi], vectorised
-    over the intervals of each refinement level; absolute error target ``tol * (hi - lo)``."""
-    edges = np.linspace(lo, hi, 65)
-    area = moment = 0.0
-    tol = tol * (hi - lo)
-    a, b = edges[:-1], edges[1:]
-    for _ in range(depth):
-        m = (a + b) / 2
-        lm, rm = (a + m) / 2, (m + b) / 2
-        fa, fb, fm, flm, frm = f(a), f(b), f(m), f(lm), f(rm)
-        h = b - a
-        coarse = h / 6 * (fa + 4 * fm + fb)
-        fine = h / 12 * (fa + 4 * flm + 2 * fm + 4 * frm + fb)
-        ya, yb, ym, ylm, yrm = a - center, b - center, m - center, lm - center, rm - center
-        coarse_m = h / 6 * (ya * fa + 4 * ym * fm + yb * fb)
-        fine_m = h / 12 * (ya * fa + 4 * ylm * flm + 2 * ym * fm + 4 * yrm * frm + yb * fb)
-        err = np.maximum(np.abs(fine - coarse), np.abs(fine_m - coarse_m)) / 15
-        ok = err <= tol * h / (hi - lo)
-        area += float(np.sum(fine[ok] + (fine[ok] - coarse[ok]) / 15))
-        moment += float(np.sum(fine_m[ok] + (fine_m[ok] - coarse_m[ok]) / 15))
-        a, b = a[~ok], b[~ok]
-        if a.size == 0:
-            break
-        a, b = np.concatenate([a, (a + b) / 2]), np.concatenate([(a + b) / 2, b])
-    else:
-        area += float(np.sum(fine[~ok]))
-        moment += float(np.sum(fine_m[~ok]))
-    return area, moment
+def _overlapping_subsets(n: int, overlap):
+    """``[(subset, overlap(subset)), ...]`` over subsets of ``range(n)`` where ``overlap`` is not
+    None, grown one member at a time (a subset overlaps only where each of its parts does), by
+    size, then in order of their parents; None past ``MAX_SUBSETS``."""
+    level = [((u,), v) for u in range(n) if (v := overlap((u,))) is not None]
+    found = list(level)
+    while level:
+        grown = []
+        for units, _ in level:
+            for extra in range(units[-1] + 1, n):
+                key = units + (extra,)
+                v = overlap(key)
+                if v is not None:
+                    grown.append((key, v))
+        found.extend(grown)
+        if len(found) > MAX_SUBSETS:
+            return None
+        level = grown
+    return found

@@ -42,8 +42,8 @@ class Segments(NamedTuple):
     y0: object
     x1: object
     y1: object
-    vertices: object  # the range's low end and every segment's right end
-    ia: object  # pairs of segments of different units
+    vertices: object  # the range's ends and the units' vertices
+    ia: object  # pairs of segments of different units that overlap
     ib: object
 
 
@@ -60,21 +60,21 @@ class ExactTables:
 
 
 def segments(xp, shape_types, params, lo: float, hi: float) -> Segments:
-    """The units' polylines from their shapes' parameters (numbers, or tensors): beyond its first
-    and last vertex a shape keeps that vertex's value, so each gets a flat segment out past the
-    range's ends."""
-    units, x, y = [], [], []
+    """The units' polylines from their shapes' parameters (numbers, or tensors), as the segments
+    that are not vertical and reach into the range: beyond its first and last vertex a shape keeps
+    that vertex's value. Which segments and pairs count is read off the values: a segment or
+    pair left out has no breakpoint inside, so no gradient either."""
+    seg, ends, at = [], {lo: lo, hi: hi}, xp.value
     for u, (kind, p) in enumerate(zip(shape_types, params)):
         vs = mfn.vertices(kind, p)
-        x.append([xp.minimum(vs[0][0], lo - 1.0)] + [v for v, _ in vs] + [xp.maximum(vs[-1][0], hi + 1.0)])
-        y.append([vs[0][1]] + [v for _, v in vs] + [vs[-1][1]])
-        units += [u] * (len(vs) + 1)
-    ia, ib = np.triu_indices(len(units), 1)
-    keep = np.asarray(units)[ia] != np.asarray(units)[ib]
-    x0, x1 = xp.vector([v for xs in x for v in xs[:-1]]), xp.vector([v for xs in x for v in xs[1:]])
-    y0, y1 = xp.vector([v for ys in y for v in ys[:-1]]), xp.vector([v for ys in y for v in ys[1:]])
-    ends = xp.vector([lo] + [v for xs in x for v in xs[1:]])
-    return Segments(xp.index(units), x0, y0, x1, y1, ends, xp.index(ia[keep]), xp.index(ib[keep]))
+        vs = [(xp.minimum(vs[0][0], lo - 1.0), vs[0][1]), *vs, (xp.maximum(vs[-1][0], hi + 1.0), vs[-1][1])]
+        ends.update((at(x), x) for x, _ in vs[1:-1])  # each vertex once: a repeated one costs a piece per row
+        seg += [(u, *a, *b) for a, b in zip(vs[:-1], vs[1:]) if at(a[0]) < min(at(b[0]), hi) and at(b[0]) > lo]
+    unit, x0, x1 = (np.array([at(s[k]) for s in seg]) for k in (0, 1, 3))
+    ia, ib = np.triu_indices(len(seg), 1)
+    keep = (unit[ia] != unit[ib]) & (np.maximum(x0[ia], x0[ib]) < np.minimum(x1[ia], x1[ib]))  # pairs that may cross
+    columns = (xp.vector([s[k] for s in seg]) for k in range(1, 5))
+    return Segments(xp.index(unit), *columns, xp.vector(list(ends.values())), xp.index(ia[keep]), xp.index(ib[keep]))
 
 
 def tables(plan: Plan) -> dict:
@@ -156,22 +156,29 @@ def pieces_value(xp, set_at, P, t: ExactTables):
     return pieces_max_set(xp, a, b, f0, f1, t.defuzzifier), xp.rowmax(xp.maximum(f0, f1))[:, 0] > 0
 
 
-def _aggregate(S, shapes, implication, aggregation, Y):
-    """mu at points Y [B, P] given unit strengths S [B, n_units]."""
+def aggregate(xp, S, mus, prod: bool, aggregation: str):
+    """The aggregated set [B, P] from unit strengths S [B, U] and each unit's membership at the
+    points (``mus``, [B or 1, P] each), folded unit by unit: under probabilistic OR, 1 - prod(1 - v)
+    would lose all of a strength below 1e-16 (and most of one at 1e-12) to rounding in 1 - v."""
     acc = None
-    for u, shape in enumerate(shapes):
-        m = mfn.evaluate(shape, Y)
+    for u, m in enumerate(mus):
         s = S[:, u : u + 1]
-        v = np.minimum(s, m) if implication == "min" else s * m
+        v = s * m if prod else xp.minimum(s, m)
         if acc is None:
             acc = v
         elif aggregation == "max":
-            acc = np.maximum(acc, v)
+            acc = xp.maximum(acc, v)
         elif aggregation == "sum":
             acc = acc + v
         else:
             acc = acc + v - acc * v
     return acc
+
+
+def _set_at(S, t: ExactTables):
+    """The aggregated set of rows S [B, U] as a function of points Y [B, P] (numpy)."""
+    prod = t.implication == "prod"
+    return lambda Y: aggregate(ROWS, S, (mfn.evaluate(s, Y) for s in t.shapes), prod, t.aggregation)
 
 
 def evaluate(S, t: ExactTables, out):
@@ -182,7 +189,7 @@ def evaluate(S, t: ExactTables, out):
         value, fired = mesh_max_set(S, t, a, h, f) if t.defuzzifier in MAX_SET else mesh_value(ROWS, a, h, f, t)
     else:
         P = breakpoints(ROWS, S, t.segments, t.lo, t.hi, t.implication == "min", t.aggregation == "max")
-        value, fired = pieces_value(ROWS, lambda Y: _aggregate(S, t.shapes, t.implication, t.aggregation, Y), P, t)
+        value, fired = pieces_value(ROWS, _set_at(S, t), P, t)
     out[...] = np.where(fired, value, t.no_fire)
     return out
 
@@ -191,59 +198,20 @@ class NumpyRows(mfn.NumpyOps):
     """Row-wise operations on [B, K] arrays, for the code written once over ``xp``
     (torch: ``interpret_torch.TorchRows``)."""
 
-    sqrt = staticmethod(np.sqrt)
-    isfinite = staticmethod(np.isfinite)
-
-    @staticmethod
-    def rowsum(x):
-        return x.sum(axis=1)
-
-    @staticmethod
-    def rowmax(x):
-        return x.max(axis=1, keepdims=True)
-
-    @staticmethod
-    def rowmin(x):
-        return x.min(axis=1, keepdims=True)
-
-    @staticmethod
-    def rowany(x):
-        return x.any(axis=1)
-
-    @staticmethod
-    def cumsum(x):
-        return np.cumsum(x, axis=1)
-
-    @staticmethod
-    def cat(xs):
-        return np.concatenate(xs, axis=1)
-
-    @staticmethod
-    def sort(x):
-        return np.sort(x, axis=1)
-
-    @staticmethod
-    def rows(v, B):
-        """A vector [n] as B equal rows [B, n]."""
-        return np.broadcast_to(v, (B, len(v)))
-
-    @staticmethod
-    def first(mask):
-        """Each row's first True (0 where none)."""
-        return np.argmax(mask, axis=1)
-
-    @staticmethod
-    def pick(x, k):
-        """x[row, k[row]] for each row."""
-        return x[np.arange(x.shape[0]), k]
-
-    def vector(self, values):
-        return np.array(values, dtype=float)
-
-    def index(self, values):
-        return np.asarray(values, dtype=np.intp)
-
-    array = vector
+    sqrt, isfinite = staticmethod(np.sqrt), staticmethod(np.isfinite)
+    rowsum = staticmethod(lambda x: x.sum(axis=1))
+    rowmax = staticmethod(lambda x: x.max(axis=1, keepdims=True))
+    rowmin = staticmethod(lambda x: x.min(axis=1, keepdims=True))
+    rowany = staticmethod(lambda x: x.any(axis=1))
+    cumsum = staticmethod(lambda x: np.cumsum(x, axis=1))
+    cat = staticmethod(lambda xs: np.concatenate(xs, axis=1))
+    sort = staticmethod(lambda x: np.sort(x, axis=1))
+    rows = staticmethod(lambda v, B: np.broadcast_to(v, (B, len(v))))  # a vector [n] as B equal rows
+    first = staticmethod(lambda mask: np.argmax(mask, axis=1))  # each row's first True (0 where none)
+    pick = staticmethod(lambda x, k: x[np.arange(x.shape[0]), k])  # x[row, k[row]] for each row
+    vector = array = staticmethod(lambda values: np.array(values, dtype=float))
+    index = staticmethod(lambda values: np.asarray(values, dtype=np.intp))
+    value = staticmethod(float)
     detach = numpy = staticmethod(np.asarray)  # numpy values have no gradient to leave behind
 
 
@@ -341,7 +309,7 @@ def adaptive(S, t: ExactTables, tolerance: float = SMOOTH_TOLERANCE):
     for depth in range(MAX_DEPTH + 1):
         m = (a + b) / 2
         pts = np.concatenate([a, (a + m) / 2, m, (m + b) / 2, b])
-        f = _aggregate(S, t.shapes, t.implication, t.aggregation, np.broadcast_to(pts, (B, len(pts))))
+        f = _set_at(S, t)(np.broadcast_to(pts, (B, len(pts))))
         n = len(a)
         fa, flm, fm, frm, fb = (f[:, k * n : (k + 1) * n] for k in range(5))
         h = b - a
@@ -433,7 +401,7 @@ def mesh_max_set(S, t: ExactTables, a, h, f):
     # each point once: an interval's left end is the previous one's right end
     xs = np.concatenate([a[:1], (a[:, None] + h[:, None] * FIVE[1:]).reshape(-1)])
     fs = np.concatenate([f[:, 0, :1], f[:, :, 1:].reshape(B, -1)], axis=1)
-    mu = lambda rows, y: _aggregate(S[rows], t.shapes, t.implication, t.aggregation, y[:, None])[:, 0]  # noqa: E731
+    mu = lambda rows, y: _set_at(S[rows], t)(y[:, None])[:, 0]  # noqa: E731
     rows = np.arange(B)
     k = np.argmax(fs, axis=1)
     lo, hi = xs[np.maximum(k - 1, 0)], xs[np.minimum(k + 1, len(xs) - 1)]

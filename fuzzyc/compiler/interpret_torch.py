@@ -91,23 +91,24 @@ class TorchOps:
 
 
 class TorchRows(TorchOps):
-    """Row-wise operations on [B, K] tensors, for the defuzzifiers ``exact_per_row`` writes once
-    over ``xp`` (numpy: ``exact_per_row.NumpyRows``)."""
+    """Row-wise operations on [B, K] tensors, for the code ``exact_per_row`` writes once over
+    ``xp`` (numpy: ``exact_per_row.NumpyRows``)."""
 
-    sqrt = staticmethod(torch.sqrt)
-    isfinite = staticmethod(torch.isfinite)
-
+    sqrt, isfinite = staticmethod(torch.sqrt), staticmethod(torch.isfinite)
     rowsum = staticmethod(lambda x: x.sum(dim=1))
-    sort = staticmethod(lambda x: torch.sort(x, dim=1).values)
-    rows = staticmethod(lambda v, B: v.expand(B, -1))
-    index = staticmethod(lambda v: torch.as_tensor(np.asarray(v, dtype=np.int64)))
-    detach = staticmethod(lambda x: x.detach())
-    numpy = staticmethod(lambda x: x.detach().cpu().numpy())
     rowmax = staticmethod(lambda x: x.amax(dim=1, keepdim=True))
     rowmin = staticmethod(lambda x: x.amin(dim=1, keepdim=True))
     rowany = staticmethod(lambda x: x.any(dim=1))
     cumsum = staticmethod(lambda x: torch.cumsum(x, dim=1))
     cat = staticmethod(lambda xs: torch.cat(xs, dim=1))
+    sort = staticmethod(lambda x: torch.sort(x, dim=1).values)
+    rows = staticmethod(lambda v, B: v.expand(B, -1))
+    first = staticmethod(lambda mask: torch.argmax(mask.to(torch.int8), dim=1))
+    pick = staticmethod(lambda x, k: x.gather(1, (k % x.shape[1])[:, None])[:, 0])
+    index = staticmethod(lambda v: torch.as_tensor(np.asarray(v, dtype=np.int64)))
+    value = staticmethod(lambda v: float(v.detach()) if isinstance(v, torch.Tensor) else float(v))
+    detach = staticmethod(lambda x: x.detach())
+    numpy = staticmethod(lambda x: x.detach().cpu().numpy())
 
     def vector(self, values):
         return torch.stack([self._t(v) for v in values])
@@ -115,27 +116,8 @@ class TorchRows(TorchOps):
     def array(self, v):
         return torch.as_tensor(np.asarray(v, dtype=np.float64), dtype=self.dtype)
 
-    @staticmethod
-    def first(mask):
-        """Each row's first True (0 where none)."""
-        return torch.argmax(mask.to(torch.int8), dim=1)
 
-    @staticmethod
-    def pick(x, k):
-        """x[row, k[row]] for each row."""
-        return x.gather(1, (k % x.shape[1])[:, None])[:, 0]
-
-
-def _long(v):
-    return torch.as_tensor(np.asarray(v, dtype=np.int64))
-
-
-def _centre(moment, area, no_fire, c=None):
-    """``moment / area`` (about ``c``) where the set has area, else the no-fire value; the
-    division never sees a zero area, so its gradient stays finite."""
-    fired = area > 0
-    value = moment / torch.where(fired, area, torch.ones_like(area))
-    return torch.where(fired, value if c is None else c + value, no_fire)
+_long = TorchRows.index
 
 
 def _by_shape(codes, keys):
@@ -166,7 +148,7 @@ class TorchKernel:
         self.source = None
         self._names = tuple(i.name for i in plan.inputs)
         self._policies = pol = InputPolicies.from_plan(plan)
-        self._policy_bounds = tuple(self._f(b) for b in (pol.lo, pol.clip_lo, pol.clip_hi))
+        self._policy_bounds = tuple(self._ops.array(b) for b in (pol.lo, pol.clip_lo, pol.clip_hi))
         t = self.tables = lowered.tables(plan, defuzz)
         codes = [int(c) for c in t.codes]
         self.and_prod, self.or_probor, self.impl_prod, self.aggregation, self.add, self.defuzzifier = codes
@@ -196,7 +178,7 @@ class TorchKernel:
         A, M = len(t.atom_row), len(t.node_op)
         self._plain = A == len(t.row_input) and np.array_equal(t.atom_row, np.arange(A))
         self._atom_row = _long(t.atom_row)
-        self._power = self._f(t.atom_power).reshape(-1, 1) if np.any(t.atom_power != 1.0) else None
+        self._power = self._ops.array(t.atom_power).reshape(-1, 1) if np.any(t.atom_power != 1.0) else None
         self._negated = torch.as_tensor(t.atom_negated != 0).reshape(-1, 1) if np.any(t.atom_negated) else None
         # antecedent nodes: runs of one (level, op), each one stacked operation
         self._groups, k = [], 0
@@ -217,20 +199,17 @@ class TorchKernel:
         scale, rules = np.zeros(index.shape + (1,)), np.zeros_like(index)
         scale[slot, unit, 0], rules[slot, unit] = t.member_weight, t.member_rule
         self._member_index = _long(index)
-        self._member_scale = self._f(scale) if np.any(t.member_weight != 1.0) else None
+        self._member_scale = self._ops.array(scale) if np.any(t.member_weight != 1.0) else None
         # rule weights as one leaf tensor where every member is one rule (merge_rules=False);
         # merged plans keep their weights as constants
         self.rule_weights = None
         if all(o.unit_rules is not None for o in plan.fuzzy_outputs):
             weights = [r.weight for r in plan.rules]
             self.rule_weights = torch.tensor(weights, dtype=self.dtype, requires_grad=requires_grad)
-            self._member_rule, self._member_real = _long(rules), self._f(index != A + M)[:, :, None]
+            self._member_rule, self._member_real = _long(rules), self._ops.array(index != A + M)[:, :, None]
         self._exact_tables = exact_per_row.tables(plan) if defuzz == "exact" else {}
         self._units = [slice(int(a), int(b)) for a, b in zip(t.output_units[:-1], t.output_units[1:])]
         self._steps = [self._output(int(o)) for o in t.output_order]
-
-    def _f(self, v):
-        return torch.as_tensor(np.asarray(v, dtype=np.float64), dtype=self.dtype)
 
     def _output(self, o):
         """(method, output, what it reads) for output ``o``."""
@@ -253,7 +232,7 @@ class TorchKernel:
         data = (units, _by_shape(t.term_shape[t.unit_term[units]], keys), shapes, keys)
         if kind == "grid":
             singletons = [u for u, s in enumerate(shapes) if s == "singleton"]
-            return self._grid, o, (*data, self._f(t.grid[o]), singletons)
+            return self._grid, o, (*data, self._ops.array(t.grid[o]), singletons)
         return self._exact, o, data  # bands or rows: the closed form needs the terms' vertices here
 
     def parameters(self):
@@ -370,15 +349,14 @@ class TorchKernel:
         return mu.reshape(mu.shape[0], *Y.shape).movedim(0, -2)
 
     def _aggregate(self, S, M):
-        """S [B, U], M [B or 1, U, P] -> aggregated set [B, P]."""
+        """S [B, U], M [B or 1, U, P] -> aggregated set [B, P]: max and sum by one reduce over
+        the units (a fold costs 10-30 % more), probabilistic OR folded as numpy folds it."""
         V = S[:, :, None] * M if self.impl_prod else torch.minimum(S[:, :, None], M)
         if self.aggregation == 0:
             return V.amax(dim=1)
         if self.aggregation == 1:
             return V.sum(dim=1)
-        # a + b - a*b folded over the units, as numpy does: 1 - prod(1 - v) loses all of a
-        # strength below 1e-16 (and most of one at 1e-12) to rounding in 1 - v
-        acc = V[:, 0]
+        acc = V[:, 0]  # probabilistic OR folded as ``exact_per_row.aggregate`` folds it, for the same reason
         for u in range(1, V.shape[1]):
             acc = acc + V[:, u] - acc * V[:, u]
         return acc
@@ -395,7 +373,8 @@ class TorchKernel:
         method = DEFUZZIFIERS[self.defuzzifier]
         no_fire = self._no_fire(o, X.shape[1])
         if method == "centroid":
-            return _centre(AGG @ grid, AGG.sum(dim=1), no_fire)
+            value, fired = exact_per_row.centre(self._ops, AGG @ grid, AGG.sum(dim=1), 0.0)
+            return torch.where(fired, value, no_fire)
         res = np.empty(AGG.shape[0])  # read off the grid in numpy: no gradient
         MATLAB_DEFUZZIFIERS[method](AGG.detach().numpy().T, grid.numpy(), float(self.tables.no_fire[o]), res)
         return torch.as_tensor(res, dtype=self.dtype)
@@ -445,7 +424,7 @@ class TorchKernel:
         if t.defuzzifier in exact_per_row.MAX_SET:  # positions on the set, read in numpy: no gradient
             value, fired = (torch.as_tensor(v) for v in exact_per_row.mesh_max_set(S_np, t, a, h, f))
         else:
-            pts = self._f(a[:, None] + h[:, None] * exact_per_row.FIVE)  # [K, 5]
+            pts = self._ops.array(a[:, None] + h[:, None] * exact_per_row.FIVE)  # [K, 5]
             f = self._aggregate(S, self._unit_mu(groups, pts.reshape(-1))[None]).reshape(S.shape[0], *pts.shape)
-            value, fired = exact_per_row.mesh_value(xp, self._f(a), self._f(h), f, t)
+            value, fired = exact_per_row.mesh_value(xp, self._ops.array(a), self._ops.array(h), f, t)
         return torch.where(fired, value.to(self.dtype), self._no_fire(o, X.shape[1]))
