@@ -64,13 +64,16 @@ def segments(xp, shape_types, params, lo: float, hi: float) -> Segments:
     that are not vertical and reach into the range: beyond its first and last vertex a shape keeps
     that vertex's value. Which segments and pairs count is read off the values: a segment or
     pair left out has no breakpoint inside, so no gradient either."""
-    seg, ends, at = [], {lo: lo, hi: hi}, xp.value
+    seg, ends = [], {lo: lo, hi: hi}
     for u, (kind, p) in enumerate(zip(shape_types, params)):
-        vs = mfn.vertices(kind, p)
-        vs = [(xp.minimum(vs[0][0], lo - 1.0), vs[0][1]), *vs, (xp.maximum(vs[-1][0], hi + 1.0), vs[-1][1])]
-        ends.update((at(x), x) for x, _ in vs[1:-1])  # each vertex once: a repeated one costs a piece per row
-        seg += [(u, *a, *b) for a, b in zip(vs[:-1], vs[1:]) if at(a[0]) < min(at(b[0]), hi) and at(b[0]) > lo]
-    unit, x0, x1 = (np.array([at(s[k]) for s in seg]) for k in (0, 1, 3))
+        vs, at = mfn.vertices(kind, p), [x for x, _ in mfn.vertices(kind, xp.values(p))]
+        xs = [xp.minimum(vs[0][0], lo - 1.0), *(x for x, _ in vs), xp.maximum(vs[-1][0], hi + 1.0)]
+        ys = [vs[0][1], *(y for _, y in vs), vs[-1][1]]
+        at = [min(at[0], lo - 1.0), *at, max(at[-1], hi + 1.0)]
+        ends.update(zip(at[1:-1], xs[1:-1]))  # each vertex once: a repeated one costs a piece per row
+        keep = [i for i in range(len(xs) - 1) if at[i] < min(at[i + 1], hi) and at[i + 1] > lo]
+        seg += [(u, xs[i], ys[i], xs[i + 1], ys[i + 1], at[i], at[i + 1]) for i in keep]
+    unit, x0, x1 = (np.array([s[k] for s in seg]) for k in (0, 5, 6))
     ia, ib = np.triu_indices(len(seg), 1)
     keep = (unit[ia] != unit[ib]) & (np.maximum(x0[ia], x0[ib]) < np.minimum(x1[ia], x1[ib]))  # pairs that may cross
     columns = (xp.vector([s[k] for s in seg]) for k in range(1, 5))
@@ -211,7 +214,7 @@ class NumpyRows(mfn.NumpyOps):
     pick = staticmethod(lambda x, k: x[np.arange(x.shape[0]), k])  # x[row, k[row]] for each row
     vector = array = staticmethod(lambda values: np.array(values, dtype=float))
     index = staticmethod(lambda values: np.asarray(values, dtype=np.intp))
-    value = staticmethod(float)
+    values = staticmethod(lambda p: [float(v) for v in p])
     detach = numpy = staticmethod(np.asarray)  # numpy values have no gradient to leave behind
 
 

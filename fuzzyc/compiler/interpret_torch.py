@@ -10,11 +10,9 @@ output sets (``cover_mu``, the bands) are recomputed here from the output terms 
 
 Vectorised as the numpy interpreter (``interpret_numpy``) is: membership rows one shape kind at a
 time (``membership_array`` on ``TorchOps``), the antecedent DAG one (level, op) run at a time, unit
-strengths by one padded reduce, the output set of all units on MATLAB's grid at once. Exact mode,
-as the numpy kernel: piecewise-linear sets between their per-row breakpoints (Gauss-Legendre,
-exact; centroid, bisector and maximising plateaus in closed form through ``exact_per_row``'s
-functions on ``TorchRows``), other sets by Boole's rule on numpy's adaptive mesh
-(``torch_exact_per_row``). torch is imported only here.
+strengths by one padded reduce, the output set of all units on MATLAB's grid at once. Exact mode
+is ``exact_per_row``'s code on ``TorchRows``, numpy's adaptive mesh included. torch is imported
+only here.
 """
 
 from __future__ import annotations
@@ -36,10 +34,6 @@ from fuzzyc.compiler.plan import Plan
 CHUNK = 4096
 MEMBERSHIP_SHAPES = frozenset(mfa.FUNCTIONS)
 """The shapes the torch kernel evaluates (``fuzzyc fit`` refuses a term of any other)."""
-
-
-def _safe(d):
-    return torch.where(d == 0, torch.ones_like(d), d)
 
 
 class TorchOps:
@@ -73,7 +67,7 @@ class TorchOps:
     sqrt, log, tanh = staticmethod(torch.sqrt), staticmethod(torch.log), staticmethod(torch.tanh)
     logistic = staticmethod(torch.sigmoid)  # its backward stays finite where exp overflows
 
-    safe = staticmethod(_safe)
+    safe = staticmethod(lambda d: torch.where(d == 0, torch.ones_like(d), d))  # as ``NumpyOps.safe``
 
     @staticmethod
     def clip(x, lo, hi):
@@ -106,7 +100,7 @@ class TorchRows(TorchOps):
     first = staticmethod(lambda mask: torch.argmax(mask.to(torch.int8), dim=1))
     pick = staticmethod(lambda x, k: x.gather(1, (k % x.shape[1])[:, None])[:, 0])
     index = staticmethod(lambda v: torch.as_tensor(np.asarray(v, dtype=np.int64)))
-    value = staticmethod(lambda v: float(v.detach()) if isinstance(v, torch.Tensor) else float(v))
+    values = staticmethod(lambda p: p.detach().tolist())
     detach = staticmethod(lambda x: x.detach())
     numpy = staticmethod(lambda x: x.detach().cpu().numpy())
 
@@ -391,9 +385,7 @@ class TorchKernel:
         )  # each unit's output level [U, B]
         S = S[units]
         num, den = (S * Z).sum(dim=0), S.sum(dim=0)
-        value = (
-            num if DEFUZZIFIERS[self.defuzzifier] == "wtsum" else num / torch.where(den != 0, den, torch.ones_like(den))
-        )
+        value = num if DEFUZZIFIERS[self.defuzzifier] == "wtsum" else num / self._ops.safe(den)
         return torch.where(den != 0, value, self._no_fire(o, X.shape[1]))
 
     def _expression(self, o, data, X, S, OUT):
