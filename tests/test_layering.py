@@ -43,7 +43,7 @@ def test_agents_never_imports_sim():
 @pytest.mark.parametrize(
     "heavy, allowed",
     [
-        ("torch", ("fuzzyc/compiler/interpret_torch", "fuzzyc/compiler/torch_exact", "fuzzyc/fit/", "agents/")),
+        ("torch", ("fuzzyc/compiler/interpret_torch", "fuzzyc/fit/", "agents/")),
         ("matplotlib", ("fuzzyc/plot", "agents/plots", "sim/render", "fuzzyc/commands/plot")),
         ("numba", ("fuzzyc/compiler/loop_numba", "sim/lidar_jit")),
     ],
