@@ -124,16 +124,10 @@ def min_max_bands(units_shapes, lo: float, hi: float) -> Bands | None:
 
 def linear_bands(units_shapes, lo: float, hi: float) -> Bands:
     """Prod implication with sum aggregation: area and moment are linear in each strength."""
-    center = (lo + hi) / 2
-    area, moment = [], []
-    for s in units_shapes:
-        a, m = integrals(s, lo, hi, center)
-        area.append(a)
-        moment.append(m)
-    n = len(units_shapes)
+    center, n = (lo + hi) / 2, len(units_shapes)
+    area_moment = np.array([integrals(s, lo, hi, center) for s in units_shapes]).reshape(n, 2)
     coef = np.zeros((2, 3 * n))
-    coef[0, :n] = moment
-    coef[1, :n] = area
+    coef[0, :n], coef[1, :n] = area_moment[:, 1], area_moment[:, 0]  # rows [moment, area]
     return Bands((), np.arange(n, dtype=np.intp), np.zeros((n, 1)), np.full((n, 1), np.inf), coef, center)
 
 
