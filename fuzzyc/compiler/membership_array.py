@@ -15,8 +15,6 @@ The compiled loop's scalar definitions are in ``loop_numba``; the tests' referen
 
 from __future__ import annotations
 
-import bisect
-
 import numpy as np
 
 from fuzzyc import membership as mf
@@ -198,21 +196,3 @@ def vertices(shape_type: str, p) -> list[tuple]:
     if shape_type == "points":
         return [(p[2 * i], p[2 * i + 1]) for i in range(len(p) // 2)]
     raise ValueError(f"{shape_type} is not piecewise linear")
-
-
-def polyline(shape, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
-    """``vertices`` restricted to ``[lo, hi]``: the limit from inside at each end, then the
-    vertices strictly inside. A vertical edge (``a == b`` in a triangle) is two vertices at the
-    same y; integrals do not see it."""
-    corners = vertices(shape.type, [float(v) for v in shape.params()])
-    xs, ys = [float(x) for x, _ in corners], [float(y) for _, y in corners]
-
-    def on_segment(i, v):  # vertex i's side of v, ends held constant
-        if i < 0 or i == len(xs) - 1:
-            return ys[0] if i < 0 else ys[-1]
-        return ys[i] + (ys[i + 1] - ys[i]) * (v - xs[i]) / (xs[i + 1] - xs[i])
-
-    inside = [k for k in range(len(xs)) if lo < xs[k] < hi]
-    # right limit at lo: the last vertex at or before it; left limit at hi: the one before the first at or after it
-    start, stop = on_segment(bisect.bisect_right(xs, lo) - 1, lo), on_segment(bisect.bisect_left(xs, hi) - 1, hi)
-    return np.asarray([lo] + [xs[k] for k in inside] + [hi]), np.asarray([start] + [ys[k] for k in inside] + [stop])
