@@ -135,19 +135,17 @@ def gemm(a, b, c, trans_a, trans_b, beta):
     k = a.shape[0] if trans_a else a.shape[1]
     lda, ldb, pa, pb, pc = a.shape[1], b.shape[1], a.ctypes.data, b.ctypes.data, c.ctypes.data
     single = c.itemsize == 4  # float32 (numba cannot compare dtypes)
-    if m == 1:  # c's row = op(b)^T applied to a's k values (contiguous whatever trans_a)
-        rows, cols, flag = (n, k, NO_TRANS) if trans_b else (k, n, TRANS)
+    if m == 1 or n == 1:
+        if m == 1:  # c's row = op(b)^T applied to a's k values (contiguous whatever trans_a)
+            matrix, ld, vector = pb, ldb, pa
+            rows, cols, flag = (n, k, NO_TRANS) if trans_b else (k, n, TRANS)
+        else:  # c's column = op(a) applied to b's k values (contiguous whatever trans_b); c's stride is 1
+            matrix, ld, vector = pa, lda, pb
+            rows, cols, flag = (k, m, TRANS) if trans_a else (m, k, NO_TRANS)
         if single:
-            _sgemv(ROW_MAJOR, flag, rows, cols, np.float32(1), pb, ldb, pa, 1, np.float32(beta), pc, 1)
+            _sgemv(ROW_MAJOR, flag, rows, cols, np.float32(1), matrix, ld, vector, 1, np.float32(beta), pc, 1)
         else:
-            _dgemv(ROW_MAJOR, flag, rows, cols, 1.0, pb, ldb, pa, 1, float(beta), pc, 1)
-        return
-    if n == 1:  # c's column = op(a) applied to b's k values (contiguous whatever trans_b); c's stride is 1
-        rows, cols, flag = (k, m, TRANS) if trans_a else (m, k, NO_TRANS)
-        if single:
-            _sgemv(ROW_MAJOR, flag, rows, cols, np.float32(1), pa, lda, pb, 1, np.float32(beta), pc, 1)
-        else:
-            _dgemv(ROW_MAJOR, flag, rows, cols, 1.0, pa, lda, pb, 1, float(beta), pc, 1)
+            _dgemv(ROW_MAJOR, flag, rows, cols, 1.0, matrix, ld, vector, 1, float(beta), pc, 1)
         return
     flag_a = TRANS if trans_a else NO_TRANS
     flag_b = TRANS if trans_b else NO_TRANS
