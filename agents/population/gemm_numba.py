@@ -8,6 +8,9 @@ Pendulum update (400-300 networks, batch 256) runs 8-10 % faster on it than on `
 paired rounds. Where that library is not found (numpy built on another BLAS), the same symbols
 are small numba functions over ``np.dot``, so the compiled update, cached on disk, runs everywhere.
 
+numba's on-disk cache of a caller (``update_numba``) checks the caller's own file only: after an
+edit here, touch ``update_numba.py`` (or clear its ``__pycache__``) so the update recompiles.
+
 The symbols are bound by name (``llvmlite.binding.add_symbol``) before any function that calls it
 is compiled or loaded from numba's cache; its names carry this package's prefix.
 """
