@@ -1,8 +1,8 @@
 """Matrix products for the compiled update: ``gemm``, C's row-major GEMM called from numba code.
 
-numba's ``np.dot`` calls the BLAS that scipy ships (``scipy.linalg.cython_blas``), and only
-through its column-major Fortran entry points, so a product of transposed views may be copied
-first. The OpenBLAS numpy ships exposes the C interface (``cblas_?gemm``, with the transposes as
+numba's ``np.dot`` calls the BLAS that scipy ships (``scipy.linalg.cython_blas``, an older
+OpenBLAS in scipy's wheels) through its Fortran entry points. The OpenBLAS numpy ships exposes
+the C interface (``cblas_?gemm``, with the transposes as
 flags, and ``cblas_?gemv`` for one row or column). Measured on this project's machine, the
 Pendulum update (400-300 networks, batch 256) runs 8-10 % faster on it than on ``np.dot``, in
 paired rounds. Where that library is not found (numpy built on another BLAS), the same symbols
