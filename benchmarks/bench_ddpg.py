@@ -55,10 +55,14 @@ import torch
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from timing import best_time  # noqa: E402  (benchmarks/, the script's own directory)
+
 from agents.config import Config, apply_overrides, preset  # noqa: E402
 from agents.population.buffer import BatchedReplayBuffer  # noqa: E402
 from agents.population.learner import BatchedDDPG  # noqa: E402
 from agents.population.trainer import AgentSpec, train_population  # noqa: E402
+
+_best = functools.partial(best_time, budget=0.03, repeats=7)  # a few ms to a few tens of ms a round
 
 EVAL_SEEDS = [10_000 + i for i in range(10)]
 WARMUP = 1000  # Pendulum's random steps before the first update
@@ -333,18 +337,6 @@ def products_seconds(products: list[tuple[int, int, int, bool]]) -> float:
     return sum(_product_seconds(*product) for product in products)
 
 
-def _best(f, rounds: int = 7, reps: int = 30) -> float:
-    for _ in range(10):
-        f()
-    best = float("inf")
-    for _ in range(rounds):
-        start = time.process_time()
-        for _ in range(reps):
-            f()
-        best = min(best, (time.process_time() - start) / reps)
-    return best
-
-
 def rest_seconds(obs: int, act: int, hidden: list[int]) -> float:
     """CPU seconds of the work one training step needs besides the products: torch's fused Adam
     on the actor's and the critic's parameters, the soft update of both targets (one lerp per
@@ -362,9 +354,7 @@ def rest_seconds(obs: int, act: int, hidden: list[int]) -> float:
     env.reset(seed=0)
     action = np.zeros(1, dtype=np.float32)
     return (
-        _best(adam.step)
-        + _best(lambda: torch._foreach_lerp_(targets, online, 0.005))
-        + _best(lambda: env.step(action), reps=300)
+        _best(adam.step) + _best(lambda: torch._foreach_lerp_(targets, online, 0.005)) + _best(lambda: env.step(action))
     )
 
 

@@ -44,26 +44,12 @@ BATCHES = (1, 64, 1000, 100_000)
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "tests"))
 
+from timing import best_time  # noqa: E402  (benchmarks/, the script's own directory)
+
 
 def inputs(batch: int, seed: int = 0) -> np.ndarray:
     rng = np.random.default_rng(seed)
     return np.column_stack([rng.uniform(0, 0.3, batch), rng.uniform(-0.3, 0.3, batch), rng.uniform(0, 15, batch)])
-
-
-def best_time(fn, budget: float = 0.5, repeats: int = 5) -> float:
-    """Best CPU seconds per call over ``repeats`` rounds of about ``budget`` seconds each."""
-    fn()
-    t0 = time.process_time()
-    fn()
-    once = max(time.process_time() - t0, 1e-7)
-    n = max(1, int(budget / once))
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.process_time()
-        for _ in range(n):
-            fn()
-        best = min(best, (time.process_time() - t0) / n)
-    return best
 
 
 # --- our kernels ---

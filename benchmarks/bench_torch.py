@@ -8,29 +8,14 @@ best of five). Compare two trees in one run by calling it with each on PYTHONPAT
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 import torch
+from timing import best_time  # benchmarks/, the script's own directory
 
 import fuzzyc
 
 BATCHES = (1, 1000, 100_000)
-
-
-def best_time(f, repeat: int = 5) -> float:
-    f()  # warm-up
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.process_time()
-        n = 0
-        while True:
-            f()
-            n += 1
-            if time.process_time() - t0 > 0.2 or n >= 50:
-                break
-        best = min(best, (time.process_time() - t0) / n)
-    return best
 
 
 def main() -> None:
@@ -54,7 +39,7 @@ def main() -> None:
             def backward(k=k, Xt=Xt):
                 k(Xt).sum().backward()
 
-            fwd, bwd = best_time(forward), best_time(backward)
+            fwd, bwd = best_time(forward, budget=0.2), best_time(backward, budget=0.2)
             print(f"{str(dtype)[6:]:8} {B:>7} {fwd * 1e3:>9.3f} ms {bwd * 1e3:>9.3f} ms", flush=True)
 
 
