@@ -158,7 +158,7 @@ def test_an_internal_error_is_logged_and_the_page_gets_no_traceback(client, monk
 def test_expect_checks_that_fail_to_run_still_let_the_diagnostics_through(client, monkeypatch, caplog):
     import fuzzyc
 
-    def broken(rulebook):
+    def broken(rulebook, kernel=None):
         raise RuntimeError("expect bug")
 
     monkeypatch.setattr(fuzzyc, "check_expectations", broken, raising=False)
@@ -174,12 +174,13 @@ def test_expect_checks_run_once_per_text(client, monkeypatch):
 
     calls = []
     check = fuzzyc.check_expectations
-    monkeypatch.setattr(fuzzyc, "check_expectations", lambda rb: calls.append(1) or check(rb))
+    monkeypatch.setattr(fuzzyc, "check_expectations", lambda rb, kernel=None: calls.append(kernel) or check(rb, kernel))
     edited = PAPER + "\n# an edit\n"
     first = client.post("/api/analyze", {"text": edited})[2]["expectations"]
     client.post("/api/analyze", {"text": edited + "x"})  # a typo: errors, no expect checks
     assert client.post("/api/analyze", {"text": edited})[2]["expectations"] == first  # deleted again
     assert len(calls) == 1 and len(first) == PAPER.count("\nexpect ")
+    assert calls[0] is not None and calls[0].defuzz == "matlab"  # the text's own kernel, not a second compile
     # the shipped rulebook validates, so every one of its expectations holds, at its own line
     lines = PAPER.splitlines()
     assert all(e["passed"] and lines[e["line"] - 1].startswith("expect ") for e in first), first

@@ -61,14 +61,15 @@ def diagnostics_json(diagnostics: list[Diagnostic]) -> list[dict]:
     return out
 
 
-def expectations_json(rulebook) -> list[dict]:
+def expectations_json(rulebook, kernel=None) -> list[dict]:
     """Each ``expect`` statement of a rulebook without errors, as the page lists it: whether it
     holds (``passed``), fuzzyc's message, its line and column, and where it fails, the points that
-    show it (``counterexample``: inputs and outputs, as ``--format json`` gives them)."""
+    show it (``counterexample``: inputs and outputs, as ``--format json`` gives them). ``kernel``:
+    the rulebook's matlab-mode kernel where the caller has one (else it is compiled)."""
     import fuzzyc
 
     results = []
-    for result in fuzzyc.check_expectations(rulebook):
+    for result in fuzzyc.check_expectations(rulebook, kernel):
         span = result.expectation.span
         item = {"passed": bool(result.holds), "message": result.message}
         if span is not None:

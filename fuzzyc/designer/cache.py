@@ -19,21 +19,26 @@ class Entry:
     rulebook: object | None
     diagnostics: list
     kernels: dict = field(default_factory=dict)
-    _rules: list | None = None
 
-    @property
+    @functools.cached_property
     def rules(self) -> list:
         """``expanded_rules()``, built once per text (a table's rules are rebuilt on every call)."""
-        if self._rules is None:
-            self._rules = self.rulebook.expanded_rules()
-        return self._rules
+        return self.rulebook.expanded_rules()
+
+    def kernel(self, defuzz: str = "matlab"):
+        """The text's kernel in ``defuzz`` mode, compiled once per text and mode."""
+        found = self.kernels.get(defuzz)
+        if found is None:
+            found = self.kernels[defuzz] = _compile(self.rulebook, defuzz)
+        return found
 
     @functools.cached_property
     def expectations(self) -> list:
-        """``api.expectations_json``, evaluated once per text: each monotonicity or bounds claim
-        is a dense grid (about 0.1 s for the paper rulebook), and typing a character and deleting
-        it again returns to a text already checked."""
-        return expectations_json(self.rulebook)
+        """``api.expectations_json``, evaluated once per text on the text's matlab-mode kernel (the
+        one ``fuzzyc validate`` checks them with): each monotonicity or bounds claim is a dense grid
+        (about 0.1 s for the paper rulebook), and typing a character and deleting it again returns
+        to a text already checked."""
+        return expectations_json(self.rulebook, self.kernel())
 
     @property
     def ok(self) -> bool:
@@ -66,10 +71,7 @@ class RulebookCache:
     def compiled(self, text: str, defuzz: str = "matlab"):
         """(rulebook, kernel) for text without errors; a RequestError while it has some."""
         found = self.checked(text)
-        kernel = found.kernels.get(defuzz)
-        if kernel is None:
-            kernel = found.kernels[defuzz] = _compile(found.rulebook, defuzz)
-        return found.rulebook, kernel
+        return found.rulebook, found.kernel(defuzz)
 
     def checked(self, text: str) -> Entry:
         """The entry for a text without errors; a RequestError while it has some."""
