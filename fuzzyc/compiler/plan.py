@@ -10,11 +10,10 @@ refer to everything by index.
 from __future__ import annotations
 
 import heapq
-import itertools
 from collections import Counter
 from dataclasses import dataclass, field
 from graphlib import CycleError, TopologicalSorter
-from itertools import combinations
+from itertools import combinations, count
 
 from fuzzyc import expression as ex
 from fuzzyc.membership import Constant, Linear
@@ -348,7 +347,7 @@ class _Merger:
     removed item)}`` with a lazy heap of (-size, first member's place, rest)."""
 
     def __init__(self, conjs: list[tuple]):
-        self.seq = itertools.count()
+        self.seq = count()
         self.live: dict[int, tuple] = {}
         self.ids: dict[tuple, int] = {}
         self.sets: dict[int, frozenset] = {}
@@ -500,7 +499,7 @@ def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES, merge_rules: 
 
     node_ids: dict = {}
     pending: dict[int, tuple[str, list[int]]] = {}  # node id -> (op, children), numbered on from the atoms
-    new_id = itertools.count(n_atoms).__next__
+    new_id = count(n_atoms).__next__
 
     def materialise(t) -> int:
         if isinstance(t, int):
