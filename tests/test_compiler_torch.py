@@ -284,3 +284,15 @@ def test_output_term_fields_recompute_the_sampled_covers():
         at = t.cover_unit[o] == u
         sampled[np.nonzero(at)[0]] = t.cover_mu[o][at]
         np.testing.assert_array_equal(sampled, mu)
+
+
+def test_a_call_by_name_with_missing_or_unknown_inputs_reads_the_same_on_both_backends():
+    rulebook = paper_rulebook()
+    call = dict(linear_speed=0.1, angular_speed=0.0, distance=3.0)  # obstacle_distance misspelt
+    messages = []
+    for backend in ("numpy", "torch"):
+        with pytest.raises(TypeError) as raised:
+            fuzzyc.compile(rulebook, backend=backend)(**call)
+        messages.append(str(raised.value))
+    assert messages[0] == messages[1]
+    assert "missing obstacle_distance" in messages[0] and "unknown distance" in messages[0]

@@ -79,6 +79,15 @@ def _chains(t, A, or_max):
         return None
 
 
+def check_names(names, signals) -> None:
+    """A TypeError naming the inputs a call by name misses and the names it passes that are none."""
+    missing = [name for name in names if name not in signals]
+    extra = sorted(set(signals) - set(names))
+    if missing or extra:
+        parts = [f"{word} {', '.join(found)}" for word, found in (("missing", missing), ("unknown", extra)) if found]
+        raise TypeError(f"kernel inputs are {', '.join(names)}: " + "; ".join(parts))
+
+
 def bind(names, args, signals):
     """A call's inputs as an [n_inputs, B] float array (a view where possible) and the result's
     shape: one array X [B, n_inputs] (or one row [n_inputs]) in ``names`` order, or arrays by
@@ -95,11 +104,7 @@ def bind(names, args, signals):
         if X.ndim != 2 or X.shape[1] != n:
             raise ValueError(f"X must have shape [B, {n}] (inputs: {', '.join(names)}), got {X.shape}")
         return X.T, (X.shape[0],)
-    missing = [name for name in names if name not in signals]
-    extra = sorted(set(signals) - set(names))
-    if missing or extra:
-        parts = [f"{word} {', '.join(found)}" for word, found in (("missing", missing), ("unknown", extra)) if found]
-        raise TypeError(f"kernel inputs are {', '.join(names)}: " + "; ".join(parts))
+    check_names(names, signals)
     arrays = [np.asarray(signals[name], dtype=float) for name in names]
     shapes = {a.shape for a in arrays}  # broadcast_shapes costs 3 us, equal shapes need none
     shape = next(iter(shapes)) if len(shapes) == 1 else np.broadcast_shapes(*shapes)

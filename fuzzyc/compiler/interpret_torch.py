@@ -26,7 +26,7 @@ from fuzzyc.compiler import exact_per_row, lowered
 from fuzzyc.compiler import membership_array as mfa
 from fuzzyc.compiler.defuzzify import MATLAB_DEFUZZIFIERS
 from fuzzyc.compiler.input_policy import InputPolicies
-from fuzzyc.compiler.interpret_numpy import run_expression
+from fuzzyc.compiler.interpret_numpy import check_names, run_expression
 from fuzzyc.compiler.kernel import KernelInput, KernelOutput
 from fuzzyc.compiler.lowered import DEFUZZIFIERS, EXPR_OPS, NODE_OPS, OUTPUT_KINDS, SHAPES
 from fuzzyc.compiler.plan import Plan
@@ -264,10 +264,7 @@ class TorchKernel:
             if X.ndim != 2 or X.shape[1] != n:
                 raise ValueError(f"X must have shape [B, {n}] (inputs: {', '.join(self._names)}), got {tuple(X.shape)}")
         else:
-            missing = [k for k in self._names if k not in signals]
-            extra = sorted(set(signals) - set(self._names))
-            if missing or extra:
-                raise TypeError(f"kernel inputs are {', '.join(self._names)}: missing {missing}, unknown {extra}")
+            check_names(self._names, signals)
             cols = [torch.as_tensor(signals[k], dtype=self.dtype) for k in self._names]
             cols = torch.broadcast_tensors(*cols)
             X = torch.stack([c.reshape(-1) for c in cols], dim=1)
