@@ -30,6 +30,8 @@ SIDE_CLEARANCE_M = 1.0
 LIDAR_RANGE_M = 12.0
 LIDAR_FOV = 3 * np.pi / 4
 """The env's lidar defaults (sim.env.NavEnv): the scale of the observations."""
+LOG_FLOOR_M = 0.25
+"""The reading the env's `lidar_scaling="log"` maps to -1 (as sim documents)."""
 
 TOP_SPEED, STAND_STILL = 1.0, -1.0
 LEFT, RIGHT = 1.0, -1.0
@@ -42,6 +44,8 @@ class Lidar:
     beams: int = 7
     fov: float = LIDAR_FOV
     max_range: float = LIDAR_RANGE_M
+    scaling: str = "linear"
+    """the env's `lidar_scaling`: how the observation encodes a reading."""
 
     @property
     def angles(self) -> np.ndarray:
@@ -51,8 +55,22 @@ class Lidar:
         return np.linspace(-self.fov / 2, self.fov / 2, self.beams)
 
     def ranges(self, obs: np.ndarray) -> np.ndarray:
-        """Readings in metres [N, beams] from observations [N, obs]."""
-        return (np.asarray(obs, dtype=np.float64)[:, : self.beams] + 1.0) * (0.5 * self.max_range)
+        """Readings in metres [N, beams] from observations [N, obs]: the inverse of the env's
+        scaling (a 'log' reading under LOG_FLOOR_M comes back as LOG_FLOOR_M)."""
+        o = np.asarray(obs, dtype=np.float64)[:, : self.beams]
+        if self.scaling == "log":
+            return LOG_FLOOR_M * (self.max_range / LOG_FLOOR_M) ** (0.5 * (o + 1.0))
+        return (o + 1.0) * (0.5 * self.max_range)
+
+    @classmethod
+    def of_env(cls, env_kwargs: dict) -> Lidar:
+        """The lidar an env made with these keyword arguments has (its defaults where unset)."""
+        return cls(
+            int(env_kwargs.get("lidar_beams", cls.beams)),
+            float(env_kwargs.get("lidar_fov", cls.fov)),
+            float(env_kwargs.get("lidar_range", cls.max_range)),
+            str(env_kwargs.get("lidar_scaling", cls.scaling)),
+        )
 
 
 DEFAULT_LIDAR = Lidar()
@@ -174,6 +192,36 @@ class GoalSeek(Reflex):
         return self._actions(TOP_SPEED, turn, len(obs))
 
 
+class PotentialField(Driver):
+    """An artificial potential field (Khatib's): every beam pushes the heading away from what it
+    sees with weight 1 / r^2, so the nearest things steer most, and the speed falls from the top
+    at 2.5 m clear ahead to standing still at 1 m. Under 1.3 m ahead it turns at the full rate
+    toward the open side (in place from 1 m). It keeps away from walls rather than waiting for
+    one ahead: with the env's 0.1 m noise, a beam on a wall 0.5 m away reads under the 0.25 m
+    collision range once in 160 steps (16 s), which ends more of the reflex and wall-follow
+    drivers' runs than walls ahead do."""
+
+    name, kind = "potential field", "traveling"
+    description = "steers away from every beam by 1 / r^2, slows from 2.5 m ahead, turns in place at 1 m"
+
+    def __init__(self, lidar: Lidar = DEFAULT_LIDAR, stop_at: float = 1.0, slow_from: float = 2.5, gain: float = 2.0):
+        super().__init__(lidar)
+        angles = lidar.angles
+        self.front = np.abs(angles) <= FRONT_HALF_ANGLE + 1e-9
+        self.left, self.right = angles > 1e-9, angles < -1e-9
+        self.sines = np.sin(angles)
+        self.stop_at, self.slow_from, self.gain = stop_at, slow_from, gain
+
+    def __call__(self, obs):
+        r = self.lidar.ranges(obs)
+        ahead = r[:, self.front].min(axis=1)
+        speed = 2.0 * np.clip((ahead - self.stop_at) / (self.slow_from - self.stop_at), 0.0, 1.0) - 1.0
+        push = -(self.sines / np.maximum(r, 0.05) ** 2).sum(axis=1)  # > 0: more on the right, turn left
+        open_side = np.where(r[:, self.left].sum(1) >= r[:, self.right].sum(1), LEFT, RIGHT)
+        turn = np.where(ahead <= self.stop_at + 0.3, open_side, np.clip(self.gain * push, RIGHT, LEFT))
+        return self._actions(speed, turn, len(obs))
+
+
 class Random(Driver):
     """Uniform random actions, drawn from its own seeded generator (the same seed, the same
     actions for the same batch sizes)."""
@@ -189,7 +237,7 @@ class Random(Driver):
         return self.rng.uniform(-1.0, 1.0, size=(len(obs), 2)).astype(np.float32)
 
 
-DRIVERS = {d.name: d for d in (Reflex, WallFollow, GoalSeek, CircleLeft, CircleRight, Stop, Random)}
+DRIVERS = {d.name: d for d in (Reflex, WallFollow, PotentialField, GoalSeek, CircleLeft, CircleRight, Stop, Random)}
 """Every scripted driver by name."""
 GOAL_ONLY = ("goal-seek",)
 

@@ -236,11 +236,7 @@ def probe(
     if task not in TASK_ENV_IDS:
         raise ValueError(f"task must be one of {', '.join(TASK_ENV_IDS)}, got {task!r}")
     kwargs = {**(env_kwargs or {}), "map": map_name, "rulebook": str(rulebook)}
-    lidar = Lidar(
-        int(kwargs.get("lidar_beams", 7)),
-        float(kwargs.get("lidar_fov", Lidar.fov)),
-        float(kwargs.get("lidar_range", Lidar.max_range)),
-    )
+    lidar = Lidar.of_env(kwargs)
     leaves = [Path(a).name for a in agents]  # runs/x/seed0 and runs/y/seed0: named by their paths
     labels = [f"agent {a}" if leaves.count(Path(a).name) > 1 else None for a in agents]
     contenders = scripted(task, lidar, seed, drivers)

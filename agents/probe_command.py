@@ -23,8 +23,9 @@ def add_parser(commands) -> argparse.ArgumentParser:
     parser = commands.add_parser(
         "probe",
         help="rank scripted reference drivers (and trained agents) by a rulebook's reward",
-        description="Roll out scripted reference drivers (stop, reflex, circle left/right, wall-follow, random; "
-        "goal-seek on goal) and, with --agent, trained agents, all from the same seeded starts with the "
+        description="Roll out scripted reference drivers (stop, reflex, circle left/right, wall-follow, "
+        "potential field, random; goal-seek on goal) and, with --agent, trained agents, all from the same seeded "
+        "starts with the "
         "rulebook's reward, and rank them by return. Warns when a degenerate driver (stopping, circling) "
         "out-earns a traveling one, and when a trained agent earns less than the best scripted driver.",
     )

@@ -321,6 +321,8 @@ class NavCore:
 
     def observation_one(self) -> np.ndarray:
         """:meth:`observation` of robot 0, [observation_size] float32, from Python floats."""
+        if self.lidar.config.scaling != "linear":  # the float path below is the linear one
+            return self.observation()[0]
         r_max = self.lidar.config.max_range
         scan = [2.0 * r / r_max - 1.0 for r in self.readings[0].tolist()]
         if self.task == "goal":
@@ -369,9 +371,9 @@ class NavCore:
         return self.lidar.config.beams + (2 if self.task == "goal" else 0)
 
     def observation(self) -> np.ndarray:
-        """Lidar scaled to [-1, 1] (2 r / max_range - 1); for Goal also distance and bearing."""
+        """Lidar scaled to [-1, 1] (`LidarConfig.observe`); for Goal also distance and bearing."""
         r_max = self.lidar.config.max_range
-        scan = 2.0 * self.readings / r_max - 1.0
+        scan = self.lidar.config.observe(self.readings)
         if self.task == "goal":
             d = np.minimum(self.signals["goal_distance"], r_max)
             scan = np.concatenate(

@@ -24,13 +24,18 @@ def build_core(
     lidar_fov,
     lidar_range,
     lidar_noise,
+    lidar_scaling,
     body_radius,
     max_episode_steps,
     goal_tolerance,
 ) -> NavCore:
     """The core both env classes construct from their keyword arguments."""
     lidar = LidarConfig(
-        beams=int(lidar_beams), fov=float(lidar_fov), max_range=float(lidar_range), noise_sigma=float(lidar_noise)
+        beams=int(lidar_beams),
+        fov=float(lidar_fov),
+        max_range=float(lidar_range),
+        noise_sigma=float(lidar_noise),
+        scaling=lidar_scaling,
     )
     return NavCore(
         load_map(map),
@@ -70,9 +75,12 @@ class NavEnv(gym.Env):
 
     | Num | Observation | Scaling |
     |-----|-------------|---------|
-    | 0 .. beams-1 | lidar readings r, right to left | 2 r / max_range - 1 |
+    | 0 .. beams-1 | lidar readings r, right to left | 2 r / max_range - 1 (but see ``lidar_scaling``) |
     | beams | goal distance d (Goal only) | 2 min(d, max_range) / max_range - 1 |
     | beams+1 | goal bearing b (Goal only) | b / pi |
+
+    ``lidar_scaling="log"`` scales a reading as 2 ln(r / 0.25) / ln(max_range / 0.25) - 1, r
+    clipped to [0.25, max_range]: the near ranges, where avoiding happens, get more of [-1, 1].
 
     Readings carry Gaussian noise (sigma 0.1 m); a beam with no return within range reads the
     max range; readings are clipped to [0, max_range].
@@ -125,7 +133,8 @@ class NavEnv(gym.Env):
 
     * ``map``: ``simple``, ``complex``, ``office``, ``random:SEED``, or a map_server YAML / image path.
     * ``rulebook``: a rulebook path, or a compiled kernel; ``reward_output``: which output is the reward.
-    * ``lidar_beams`` (7), ``lidar_fov`` (3 pi / 4), ``lidar_range`` (12 m), ``lidar_noise`` (0.1 m).
+    * ``lidar_beams`` (7), ``lidar_fov`` (3 pi / 4), ``lidar_range`` (12 m), ``lidar_noise`` (0.1 m),
+      ``lidar_scaling`` (``"linear"``, the example's; ``"log"`` spreads the near ranges, see above).
     * ``body_radius`` (0: off), ``goal_tolerance`` (0.5 m), ``episode_steps`` (1000),
       ``render_mode`` (``"rgb_array"``).
     """
@@ -142,6 +151,7 @@ class NavEnv(gym.Env):
         lidar_fov=3 * np.pi / 4,
         lidar_range=12.0,
         lidar_noise=0.1,
+        lidar_scaling="linear",
         body_radius=0.0,
         goal_tolerance=0.5,
         episode_steps=1000,
@@ -158,6 +168,7 @@ class NavEnv(gym.Env):
             lidar_fov,
             lidar_range,
             lidar_noise,
+            lidar_scaling,
             body_radius,
             episode_steps,
             goal_tolerance,

@@ -46,14 +46,21 @@ FIRST_PASS = 10  # lines per ray walked in the first numpy round (after a jump o
 LATER = 24  # lines per ray walked in each later round (after another jump)
 
 
+SCALINGS = ("linear", "log")
+"""How readings become observations: `LidarConfig.observe`."""
+LOG_FLOOR = 0.25
+"""m: the reading that the log scaling maps to -1 (the collision range: no robot alive reads less)."""
+
+
 @dataclass(frozen=True)
 class LidarConfig:
-    """Beam layout and noise. Defaults: the MathWorks example (SPEC section 3)."""
+    """Beam layout, noise and observation scaling. Defaults: the MathWorks example (SPEC section 3)."""
 
     beams: int = 7
     fov: float = 3 * np.pi / 4  # first to last beam, radians; 7 beams -> -3pi/8 .. 3pi/8 in pi/8 steps
     max_range: float = 12.0
     noise_sigma: float = 0.1
+    scaling: str = "linear"
 
     def __post_init__(self):
         if self.beams < 1:
@@ -62,6 +69,20 @@ class LidarConfig:
             raise ValueError(f"lidar max_range must be > 0, got {self.max_range}")
         if self.noise_sigma < 0:
             raise ValueError(f"lidar noise_sigma must be >= 0, got {self.noise_sigma}")
+        if self.scaling not in SCALINGS:
+            raise ValueError(f"lidar scaling must be one of {', '.join(SCALINGS)}, got {self.scaling!r}")
+        if self.scaling == "log" and not self.max_range > LOG_FLOOR:
+            raise ValueError(f"log lidar scaling needs a max_range above {LOG_FLOOR} m, got {self.max_range}")
+
+    def observe(self, readings: np.ndarray) -> np.ndarray:
+        """Readings in metres -> observations in [-1, 1]. 'linear': 2 r / max_range - 1 (the
+        example's). 'log': 2 ln(r / f) / ln(max_range / f) - 1 with r clipped to [f, max_range],
+        f = LOG_FLOOR. With the 12 m default, the readings between collision and 2 m, where avoiding
+        happens, take 15 % of the observation's range under 'linear' and 54 % under 'log'."""
+        if self.scaling == "log":
+            r = np.clip(readings, LOG_FLOOR, self.max_range)
+            return 2.0 * np.log(r / LOG_FLOOR) / np.log(self.max_range / LOG_FLOOR) - 1.0
+        return 2.0 * readings / self.max_range - 1.0
 
     @property
     def angles(self) -> np.ndarray:

@@ -96,3 +96,37 @@ def test_driver_names_are_spelled_freely_and_checked_against_the_task():
     assert resolve("wall follow") == "wall-follow"
     with pytest.raises(ValueError, match="--task goal"):
         resolve("goal-seek", "avoid")
+
+
+def test_potential_field_slows_toward_what_is_ahead_and_steers_away_from_the_nearer_side():
+    field = make_driver("potential field")
+    assert resolve("potential-field") == "potential field"
+    v, w = field(scan(*[8] * 7))[0]
+    assert v == 1 and abs(w) < 1e-6  # open all round: top speed, straight
+    v_far, _ = field(scan(8, 8, 8, 2.4, 8, 8, 8))[0]
+    v_near, _ = field(scan(8, 8, 8, 1.6, 8, 8, 8))[0]
+    assert 1 > v_far > v_near > -1  # slower the nearer the thing ahead
+    assert field(scan(0.8, 3, 8, 8, 8, 8, 8))[0, 1] > 0  # wall near on the right: bear left
+    assert field(scan(8, 8, 8, 8, 8, 3, 0.8))[0, 1] < 0
+    v, w = field(scan(1, 1, 2, 1.2, 2, 5, 5))[0]
+    assert -1 < v < -0.5 and w == LEFT  # nearly blocked: crawl, full turn to the open side
+    np.testing.assert_array_equal(field(scan(1, 1, 2, 0.9, 2, 5, 5)), [[-1, LEFT]])  # blocked: turn in place
+
+
+@pytest.mark.parametrize("scaling", ["linear", "log"])
+def test_lidar_of_env_reads_the_env_observation_back_as_its_readings(scaling):
+    import gymnasium
+
+    import sim  # noqa: F401  (registers the environments)
+
+    kwargs = {"lidar_beams": 5, "lidar_fov": 2.0, "lidar_range": 8.0, "lidar_scaling": scaling}
+    lidar = Lidar.of_env(kwargs)
+    assert (lidar.beams, lidar.fov, lidar.max_range, lidar.scaling) == (5, 2.0, 8.0, scaling)
+    assert Lidar.of_env({}) == LIDAR
+    envs = gymnasium.make_vec("fuzzynav/Avoid-v0", num_envs=16, vectorization_mode="vector_entry_point", **kwargs)
+    obs, _ = envs.reset(seed=4)
+    for _ in range(5):
+        truth = envs.unwrapped.core.readings
+        floor = 0.25 if scaling == "log" else 0.0  # the log scaling sees nothing nearer
+        np.testing.assert_allclose(lidar.ranges(obs), np.maximum(truth, floor), rtol=1e-5, atol=1e-5)
+        obs, *_ = envs.step(np.zeros((16, 2), dtype=np.float32))

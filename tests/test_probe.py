@@ -203,3 +203,17 @@ def test_goal_rewards_rank_the_goal_seeker_first(name):
     assert kinds["reflex"] == kinds["wall-follow"] == "wandering"  # blind to the goal
     stop = next(s for s in others if s.name == "stop")
     assert abs(stop.mean_return) < 15  # a step that changes nothing earns (about) nothing
+
+
+def test_potential_field_survives_the_simple_map_and_outearns_every_other_driver_there(paper_on_simple):
+    """Keeping away from walls beats waiting for one ahead: on simple the reflex and wall-follow
+    drivers die of the lidar noise near walls (75 % and 92 % of 200 starts survive); the
+    potential field survives every start and earns the paper's reward faster than any."""
+    rows = paper_on_simple
+    field = rows["potential field"]
+    assert max(rows.values(), key=lambda s: s.mean_return) is field
+    assert field.success_rate >= 0.95 and field.success_rate >= rows["stop"].success_rate
+    for other in ("reflex", "wall-follow"):
+        assert field.success_rate > rows[other].success_rate
+        margin = 3 * np.hypot(field.return_stderr, rows[other].return_stderr)
+        assert field.mean_return - rows[other].mean_return > margin

@@ -208,6 +208,34 @@ def test_lidar_parameters_and_body_radius():
     np.testing.assert_allclose((obs + 1) * 3.0, env.unwrapped.core.lidar.ranges(info["pose"][None])[0], atol=1e-5)
 
 
+def test_log_lidar_scaling_spreads_the_near_ranges_and_is_the_same_in_single_and_vector_envs():
+    single = make(lidar_scaling="log", lidar_range=8.0)
+    vector = gym.make_vec(
+        "fuzzynav/Avoid-v0", num_envs=3, vectorization_mode="vector_entry_point", rulebook=FakeKernel(),
+        lidar_scaling="log", lidar_range=8.0,
+    )
+    obs, _ = single.reset(seed=5)
+    vobs, _ = vector.reset(seed=5)
+    for _ in range(20):  # step_one's float path and the batched step give the same observation
+        np.testing.assert_array_equal(obs, vobs[0])
+        r = np.clip(single.unwrapped.core.readings[0], 0.25, 8.0)
+        np.testing.assert_allclose(obs, 2 * np.log(r / 0.25) / np.log(8.0 / 0.25) - 1, atol=1e-6)
+        assert single.observation_space.contains(obs)
+        obs, *_ = single.step(np.array([1.0, 0.3], dtype=np.float32))
+        vobs, *_ = vector.step(np.tile([1.0, 0.3], (3, 1)).astype(np.float32))
+    # 0.5 m and 1 m are 0.36 apart on the log scale, 0.08 on the linear one
+    log, linear = sim.lidar.LidarConfig(scaling="log"), sim.lidar.LidarConfig()
+    assert np.diff(log.observe(np.array([0.5, 1.0])))[0] == pytest.approx(0.358, abs=1e-3)
+    assert np.diff(linear.observe(np.array([0.5, 1.0])))[0] == pytest.approx(1 / 12)
+
+
+def test_bad_lidar_scaling_is_refused_with_the_choices():
+    with pytest.raises(ValueError, match="lidar scaling must be one of linear, log, got 'lg'"):
+        make(lidar_scaling="lg")
+    with pytest.raises(ValueError, match="log lidar scaling needs a max_range above 0.25 m"):
+        make(lidar_scaling="log", lidar_range=0.2)
+
+
 def test_unknown_signal_is_rejected_at_make_time():
     with pytest.raises(sim.RewardBindingError, match="Available signals: linear_speed"):
         make(rulebook=FakeKernel(signals=("linear_speed", "battery_level")))

@@ -130,6 +130,9 @@ class DriverRun:
     task_seed: int
     dir: str
     fingerprint: str
+    env_kwargs: tuple[tuple[str, object], ...] = ()
+    """the trainings' env keyword arguments besides map and rulebook (a lidar scaling, say), so
+    the drivers see what the agents see."""
 
     @property
     def id(self) -> str:
@@ -146,6 +149,8 @@ def driver_runs(spec: Spec, out: Path) -> tuple[DriverRun, ...]:
     first_of: dict[str, str] = {}
     for name in spec.rulebooks:
         first_of.setdefault(spec.task_of(name), name)
+    env = {k: v for k, v in spec.training.config.get("env_kwargs", {}).items() if k not in ("map", "rulebook")}
+    extra = [sorted(env.items())] if env else []  # no extra: the fingerprints of runs made before env_kwargs
     runs = []
     for task, rulebook in first_of.items():
         drivers = tuple(d for d in ev.drivers if d in driver_names(task))
@@ -165,7 +170,8 @@ def driver_runs(spec: Spec, out: Path) -> tuple[DriverRun, ...]:
                     tasks=ev.tasks,
                     task_seed=ev.seed,
                     dir=str(out / "drivers" / task / map_name),
-                    fingerprint=_digest(["drivers", task, list(drivers), sha, m.map, ev.tasks, ev.seed]),
+                    fingerprint=_digest(["drivers", task, list(drivers), sha, m.map, ev.tasks, ev.seed, *extra]),
+                    env_kwargs=tuple(sorted(env.items())),
                 )
             )
     return tuple(runs)

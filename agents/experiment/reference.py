@@ -28,6 +28,7 @@ def drive_one(item: DriverRun) -> dict:
 
 
 def _drive(item: DriverRun) -> dict:
+    from agents.drivers import Lidar
     from agents.probe import rollout, scripted
 
     directory = Path(item.dir)
@@ -35,8 +36,8 @@ def _drive(item: DriverRun) -> dict:
     if done is not None:
         return {**done, "reused": True}
     start = time.perf_counter()
-    contenders = scripted(item.task, seed=item.task_seed, names=list(item.drivers))
-    kwargs = {"map": item.map_arg, "rulebook": item.rulebook_path}
+    kwargs = {**dict(item.env_kwargs), "map": item.map_arg, "rulebook": item.rulebook_path}
+    contenders = scripted(item.task, Lidar.of_env(kwargs), seed=item.task_seed, names=list(item.drivers))
     outcomes = rollout(contenders, TASK_ENV_IDS[item.task], kwargs, item.tasks, item.task_seed)
     wall = time.perf_counter() - start
     summaries = {}
