@@ -7,6 +7,7 @@ from paths import REPO, RULEBOOKS
 from agents.experiment import driver, results
 from agents.experiment.plan import driver_runs, make_plan
 from agents.experiment.reference import drive_one
+from agents.experiment.runner import RunFailed
 from agents.experiment.spec import SpecError, load
 
 TWO_TASKS = f"""\
@@ -48,6 +49,25 @@ def test_drivers_are_planned_per_task_and_map_with_the_drivers_that_fit(tmp_path
     assert len({r.fingerprint for r in runs}) == 4 and all(r.tasks == 6 and r.task_seed == 12345 for r in runs)
     again = driver_runs(spec_of(tmp_path, TWO_TASKS.replace("tasks: 6", "tasks: 7")), tmp_path / "out")
     assert not {r.fingerprint for r in runs} & {r.fingerprint for r in again}  # a changed task set is another run
+
+
+def test_drivers_see_the_env_the_trainings_see(tmp_path, monkeypatch):
+    plain = driver_runs(spec_of(tmp_path), tmp_path / "out")
+    assert all(r.env_kwargs == () for r in plain)
+    logged = TWO_TASKS.replace("steps: 100}", "steps: 100, config: {env_kwargs: {lidar_scaling: log}}}")
+    runs = driver_runs(spec_of(tmp_path, logged), tmp_path / "out")
+    assert all(r.env_kwargs == (("lidar_scaling", "log"),) for r in runs)
+    assert not {r.fingerprint for r in plain} & {r.fingerprint for r in runs}
+    seen = {}
+
+    def rollout(contenders, env_id, kwargs, episodes, seed):  # what the drivers are given
+        seen.update(kwargs=kwargs, lidar=contenders[0].policy.lidar)
+        raise RuntimeError("stop here")
+
+    monkeypatch.setattr("agents.probe.rollout", rollout)
+    with pytest.raises(RunFailed, match="stop here"):
+        drive_one(runs[0])
+    assert seen["kwargs"]["lidar_scaling"] == "log" and seen["lidar"].scaling == "log"
 
 
 def test_unknown_driver_is_one_located_error(tmp_path):

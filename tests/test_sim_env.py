@@ -211,8 +211,12 @@ def test_lidar_parameters_and_body_radius():
 def test_log_lidar_scaling_spreads_the_near_ranges_and_is_the_same_in_single_and_vector_envs():
     single = make(lidar_scaling="log", lidar_range=8.0)
     vector = gym.make_vec(
-        "fuzzynav/Avoid-v0", num_envs=3, vectorization_mode="vector_entry_point", rulebook=FakeKernel(),
-        lidar_scaling="log", lidar_range=8.0,
+        "fuzzynav/Avoid-v0",
+        num_envs=3,
+        vectorization_mode="vector_entry_point",
+        rulebook=FakeKernel(),
+        lidar_scaling="log",
+        lidar_range=8.0,
     )
     obs, _ = single.reset(seed=5)
     vobs, _ = vector.reset(seed=5)
