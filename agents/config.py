@@ -96,6 +96,15 @@ class Config(BaseModel):
     # --- bookkeeping ---------------------------------------------------------------------------
     checkpoint_every: int = 100
     """episodes between checkpoints (0: only the final one)."""
+    eval_every: Annotated[int, Field(ge=0)] = 0
+    """env steps between evaluations of the deterministic actor on `eval_episodes` tasks of the
+    training env; the actor with the best mean return so far is kept as the run's best.pt (SB3's
+    EvalCallback with best_model_save_path). 0: never."""
+    eval_episodes: Positive = 20
+    """tasks per evaluation during training, the same ones each time."""
+    eval_seed: int = 2024
+    """seed of those tasks' starts: not `fuzzynav evaluate`'s 12345, so the tasks that pick the
+    best actor are not the ones that report it."""
     save_buffer: bool = True
     """keep the replay buffer in checkpoints (needed for an exact resume; can be large)."""
     torch_threads: Positive = 1

@@ -142,3 +142,30 @@ def info_rows(info: dict, key: str, num_envs: int, width: int) -> np.ndarray | N
     if values.ndim == 1 and values.shape[0] == width and num_envs != width:
         values = values[None, :]
     return values.reshape(num_envs, -1)[:, :width]
+
+
+def drive_episodes(envs, policy, seeds: list[int]) -> dict:
+    """Every sub-env drives one episode from its seed under `policy` (observations [N, obs] ->
+    actions [N, act]), and the arrays [N] of return, steps, success, collision, path length and
+    time come back. A finished row is reset to its own seed and replays its episode, ignored: an
+    autoreset would draw a start nobody asked for (and could fail on it)."""
+    n = envs.num_envs
+    obs, _ = envs.reset(seed=[int(s) for s in seeds])
+    obs = np.asarray(obs, dtype=np.float32)
+    live = np.ones(n, dtype=bool)
+    result = {k: np.zeros(n) for k in ("return", "steps", "success", "collision", "path_length", "time")}
+    while live.any():
+        obs, reward, terminated, truncated, info = envs.step(policy(obs))
+        obs = np.asarray(obs, dtype=np.float32)
+        result["return"][live] += np.asarray(reward)[live]
+        result["steps"][live] += 1
+        ended = np.asarray(terminated) | np.asarray(truncated)
+        done = live & ended
+        if done.any():
+            for key in ("success", "collision", "path_length"):
+                result[key][done] = info_array(info, key, n)[done]
+            result["time"][done] = info_array(info, "elapsed_time", n)[done]
+            live &= ~done
+        if ended.any() and live.any():
+            reset_some(envs, ended, seeds, obs)
+    return result

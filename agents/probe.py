@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.drivers import DEFAULT_LIDAR, Lidar, driver_names, kind_on, make_driver, resolve
-from agents.envs import TASK_ENV_IDS, EnvError, episode_seed, info_array, make_envs, reset_some
+from agents.envs import TASK_ENV_IDS, EnvError, drive_episodes, episode_seed, make_envs
 
 Policy = Callable[[np.ndarray], np.ndarray]
 """observations [N, obs] float32 -> actions [N, 2] in [-1, 1]."""
@@ -137,34 +137,17 @@ def rollout(contenders: list[Contender], env_id: str, env_kwargs: dict, episodes
 
 
 def _drive(envs, contenders: list[Contender], seeds: list[int]) -> dict:
-    """One batched rollout: contender j drives rows [j m, (j + 1) m) from `seeds` until every
-    row has finished one episode. A finished row is reset to its own seed and replays its
-    episode, ignored: an autoreset would draw a start nobody asked for (and could fail on it)."""
-    m, n = len(seeds), envs.num_envs
-    row_seeds = seeds * len(contenders)
-    obs, _ = envs.reset(seed=row_seeds)
-    obs = np.asarray(obs, dtype=np.float32)
-    live = np.ones(n, dtype=bool)
-    result = {k: np.zeros(n) for k in ("return", "steps", "success", "collision", "path_length", "time")}
-    actions = np.zeros((n, 2), dtype=np.float32)
-    while live.any():
-        for j, c in enumerate(contenders):
-            rows = slice(j * m, (j + 1) * m)
-            actions[rows] = np.clip(np.asarray(c.policy(obs[rows]), dtype=np.float32).reshape(m, 2), -1.0, 1.0)
-        obs, reward, terminated, truncated, info = envs.step(actions)
-        obs = np.asarray(obs, dtype=np.float32)
-        result["return"][live] += np.asarray(reward)[live]
-        result["steps"][live] += 1
-        ended = np.asarray(terminated) | np.asarray(truncated)
-        done = live & ended
-        if done.any():
-            for key, name in (("success", "success"), ("collision", "collision"), ("path_length", "path_length")):
-                result[key][done] = info_array(info, name, n)[done]
-            result["time"][done] = info_array(info, "elapsed_time", n)[done]
-            live &= ~done
-        if ended.any() and live.any():
-            reset_some(envs, ended, row_seeds, obs)
-    return result
+    """One batched rollout: contender j drives rows [j m, (j + 1) m) from `seeds`."""
+    m = len(seeds)
+    rows = [slice(j * m, (j + 1) * m) for j in range(len(contenders))]
+
+    def policy(obs: np.ndarray) -> np.ndarray:
+        actions = np.empty((len(obs), 2), dtype=np.float32)
+        for c, r in zip(contenders, rows):
+            actions[r] = np.clip(np.asarray(c.policy(obs[r]), dtype=np.float32).reshape(m, 2), -1.0, 1.0)
+        return actions
+
+    return drive_episodes(envs, policy, seeds * len(contenders))
 
 
 def standings(outcomes: dict, kinds: dict[str, str]) -> list[Standing]:

@@ -4,6 +4,8 @@ config.json        the full Config
 rulebook.<ext>     the rulebook text trained with, and rulebook.sha256 its hash
 training.jsonl     one JSON record per finished episode
 checkpoint.pt      the latest checkpoint (agent, optimisers, buffer, noise, RNG states)
+best.pt            with eval_every: the checkpoint of the best evaluation during training
+evaluations.json   with eval_every: every evaluation during training, and the best
 training.png       the paper's Fig. 5 curves
 evaluation.json / evaluation.md / trajectories-MAP.png   written by `fuzzynav evaluate`
 """
@@ -21,7 +23,9 @@ CONFIG = "config.json"
 LOG = "training.jsonl"
 CURVES = "training.png"
 RULEBOOK_HASH = "rulebook.sha256"
-OUR_FILES = (CONFIG, LOG, CHECKPOINT, CURVES, RULEBOOK_HASH, "evaluation.json", "evaluation.md")
+BEST = "best.pt"
+EVALUATIONS = "evaluations.json"
+OUR_FILES = (CONFIG, LOG, CHECKPOINT, CURVES, RULEBOOK_HASH, BEST, EVALUATIONS, "evaluation.json", "evaluation.md")
 
 
 class RunDirError(RuntimeError):
@@ -37,7 +41,9 @@ def prepare_new(out: Path, force: bool) -> None:
         if not force:
             raise RunDirError(f"--out {out} is not empty; use --resume {out} to continue or --force to start over")
         for path in out.iterdir():
-            if path.name in OUR_FILES or path.name.startswith(("rulebook.", "trajectories-", ".checkpoint.pt.")):
+            if path.name in OUR_FILES or path.name.startswith(
+                ("rulebook.", "trajectories-", ".checkpoint.pt.", ".best.pt.")
+            ):
                 path.unlink()
 
 

@@ -63,7 +63,12 @@ def test_a_config_json_written_by_the_dataclass_version_loads_unchanged():
     loaded = config.to_dict()
     assert {k: v for k, v in loaded.items() if k in stored} == stored
     # fields added since take their defaults, which keep the old behaviour
-    assert {k: loaded[k] for k in loaded.keys() - stored.keys()} == {"actor_preactivation_l2": 0.0}
+    assert {k: loaded[k] for k in loaded.keys() - stored.keys()} == {
+        "actor_preactivation_l2": 0.0,
+        "eval_every": 0,  # no evaluations during training
+        "eval_episodes": 20,
+        "eval_seed": 2024,
+    }
     assert (config.preset, config.critic_style, config.env_kwargs["map"], config.steps) == (
         "matlab",
         "two_path",

@@ -109,3 +109,14 @@ def test_variants_experiment_loads_and_every_reward_fits_its_task():
             "goal-constant": "goal",
         }
     driver.check_inputs(spec)  # every rulebook compiles into its task's env, every map loads
+
+
+def test_evaluating_the_best_actor_needs_evaluations_during_training(tmp_path):
+    best = TWO_TASKS.replace("  tasks: 6\n", "  tasks: 6\n  checkpoint: best\n")
+    with pytest.raises(SpecError, match=r"two.yaml:\d+: evaluation.checkpoint: best needs evaluations during training"):
+        spec_of(tmp_path, best)
+    spec = spec_of(tmp_path, best.replace("steps: 100}", "steps: 100, config: {eval_every: 50}}"))
+    last = make_plan(spec_of(tmp_path), tmp_path / "out").evaluations
+    chosen = make_plan(spec, tmp_path / "out").evaluations
+    assert {e.checkpoint for e in last} == {"last"} and {e.checkpoint for e in chosen} == {"best"}
+    assert not {e.fingerprint for e in last} & {e.fingerprint for e in chosen}

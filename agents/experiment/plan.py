@@ -47,6 +47,8 @@ class EvaluationRun:
     trajectories: int
     dir: str
     fingerprint: str
+    checkpoint: str = "last"
+    """'last' (the training's checkpoint.pt) or 'best' (its best.pt)."""
 
     @property
     def id(self) -> str:
@@ -85,6 +87,7 @@ def make_plan(spec: Spec, out: Path) -> Plan:
     out = Path(out).resolve()
     trainings, evaluations = [], []
     ev = spec.evaluation
+    best = ["best"] if ev.checkpoint == "best" else []
     for name, entry in spec.rulebooks.items():
         rulebook_sha = sha256_text(entry.path.read_text(encoding="utf-8"))
         for seed in spec.seeds:
@@ -108,8 +111,10 @@ def make_plan(spec: Spec, out: Path) -> Plan:
                         num_envs=ev.num_envs,
                         trajectories=ev.trajectories,
                         dir=str(out / "evaluate" / f"{name}-seed{seed}" / map_name),
-                        # the task set depends on the seed only, not on num_envs (agents.evaluate)
-                        fingerprint=_digest([run.fingerprint, m.map, ev.tasks, ev.seed]),
+                        # the task set depends on the seed only, not on num_envs (agents.evaluate);
+                        # 'last' adds nothing, so evaluations made before `checkpoint` keep theirs
+                        fingerprint=_digest([run.fingerprint, m.map, ev.tasks, ev.seed, *best]),
+                        checkpoint=ev.checkpoint,
                     )
                 )
     return Plan(tuple(trainings), tuple(evaluations))

@@ -190,7 +190,7 @@ def _evaluate(item: EvaluationRun) -> dict:
     start = time.perf_counter()
     with _interruptible():
         report = evaluate_run(
-            Path(item.training_dir),
+            Path(item.training_dir) / rundir.BEST if item.checkpoint == "best" else Path(item.training_dir),
             maps=[item.map_arg],
             tasks=item.tasks,
             seed=item.task_seed,

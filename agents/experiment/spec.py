@@ -71,6 +71,9 @@ class Evaluation(_Strict):
     maps: dict[str, MapEntry | str]
     drivers: list[str] = ["reflex"]
     """scripted reference drivers (agents.drivers) run on the same tasks: rows to beat."""
+    checkpoint: Literal["last", "best"] = "last"
+    """which actor of each training is evaluated: its last, or its best.pt (the best mean return
+    of the evaluations during training: needs `eval_every` in training.config)."""
 
     @field_validator("maps")
     @classmethod
@@ -180,10 +183,15 @@ def _check_training(spec: Spec, where: _Locator, prefix) -> None:
     if t.episodes is None and t.steps is None:
         raise SpecError(f"{where.at(('training',), prefix)}: training needs a budget: episodes or steps")
     try:
-        apply_overrides(preset(t.preset), t.config)
+        config = apply_overrides(preset(t.preset), t.config)
     except ConfigError as error:
         key = "preset" if "preset" in str(error) else "config"
         raise SpecError(f"{where.at(('training', key), prefix)}: training.{key}: {error}") from None
+    if spec.evaluation.checkpoint == "best" and not config.eval_every:
+        raise SpecError(
+            f"{where.at(('evaluation', 'checkpoint'), prefix)}: evaluation.checkpoint: best needs evaluations "
+            "during training: set training.config.eval_every (env steps between them, e.g. 10000)"
+        )
 
 
 def _resolve(spec: Spec, base: Path, where: _Locator, prefix) -> Spec:

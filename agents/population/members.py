@@ -57,6 +57,7 @@ class Member:
     counters: Counters = field(default_factory=Counters)
     reason: str = ""  # why it stopped; "" while it trains
     records: list = field(default_factory=list)
+    evaluations: list = field(default_factory=list)  # `selection.record`'s entries, oldest first
     # seconds spent training it in the processes before this one (a resume goes on from there);
     # not a counter: two runs that are equal step for step differ in it
     wall_time_before: float = 0.0
@@ -167,6 +168,7 @@ class Member:
             "slot_episode": self.slot_episode.tolist(),
             "exact": seeded and (exact_env or bool(np.all(self.episode_length == 0))) and buffer_state is not None,
             "reason": self.reason,
+            "evaluations": [dict(e) for e in self.evaluations],
             "episodes_in_progress": {
                 "reward": self.episode_reward.copy(),
                 "length": self.episode_length.copy(),
@@ -195,6 +197,7 @@ class Member:
             self.episode_length = np.asarray(progress["length"], dtype=np.int64).copy()
             self.episode_q0 = np.asarray(progress["q0"], dtype=np.float64).copy()
         self.last_checkpoint_episode = self.counters.episodes
+        self.evaluations = [dict(e) for e in data.get("evaluations", [])]  # older checkpoints have none
 
     def open_log(self) -> None:
         self.log = open(self.run_dir / rundir.LOG, "a")

@@ -26,16 +26,26 @@ from agents import checkpoint
 from agents.config import Config
 from agents.envs import ActionScale, EnvError, dims, make_envs, reset_some, supports_reset_mask
 from agents.interrupt import StopRequest, sigint_deferred
-from agents.population import store
+from agents.population import selection, store
 from agents.population.buffer import BatchedReplayBuffer
 from agents.population.exploration import Exploration
 from agents.population.learner import SHARED_KEYS, BatchedDDPG
 from agents.population.members import Counters, Member, episode_records
 from agents.population.progress import PopulationProgress
+from agents.population.selection import Selection
 from agents.progress import Progress
 
 # config fields every agent of a population must share: the env's shape and the lockstep
-LOCKSTEP_KEYS = ("env_id", "num_envs", "buffer_size", "updates_per_step", *SHARED_KEYS)
+LOCKSTEP_KEYS = (
+    "env_id",
+    "num_envs",
+    "buffer_size",
+    "updates_per_step",
+    "eval_every",
+    "eval_episodes",
+    "eval_seed",
+    *SHARED_KEYS,
+)
 _ROW_ALIGN = 16  # acting rows per agent are padded so each agent's block is whole SIMD chunks
 
 
@@ -119,6 +129,8 @@ def train_population(
     obs_dim, act_dim = dims(envs)
     scale = ActionScale(envs.single_action_space)
     members = [Member(s.config, s.run_dir, s.rulebook_sha256, n, act_dim) for s in specs]
+    # its own env, built now: nothing it does may move a training stream
+    evaluator = Selection(first, population_env_kwargs(configs), k_agents, obs_dim, scale) if first.eval_every else None
     learner = BatchedDDPG(obs_dim, act_dim, configs, update=update)
     buffer = BatchedReplayBuffer(k_agents, first.buffer_size, obs_dim, act_dim)
 
@@ -214,6 +226,15 @@ def train_population(
                         m.run_dir / checkpoint.FILENAME, m.payload(learner.state_dict(k), None, obs_dim, False)
                     )
 
+    def evaluate(due: list[int]) -> None:
+        """The due agents' actors on the evaluation tasks; a new best writes its best.pt."""
+        outcome = evaluator.run(learner)
+        for k in due:
+            m = members[k]
+            best = selection.record(m, m.counters.global_step, outcome, k)
+            with sigint_deferred():
+                selection.write(m, m.payload(learner.state_dict(k), None, obs_dim, False) if best else None)
+
     def finish(k: int, member: Member) -> None:
         """The agent's final state, kept for the population file and written to its run directory."""
         member.close_log()
@@ -288,6 +309,11 @@ def train_population(
             spent = training & (env_steps >= step_budget)
             if any_done or spent.any():
                 count()
+            if evaluator is not None:
+                due = [k for k, m in enumerate(members) if m.final is None and evaluator.due(m, int(env_steps[k]))]
+                if due:
+                    count()
+                    evaluate(due)
             if any_done:
                 finished = np.flatnonzero(done.any(axis=1))
                 for k in finished:
@@ -335,6 +361,8 @@ def train_population(
         for m in members:
             m.close_log()
         envs.close()
+        if evaluator is not None:
+            evaluator.close()
         raise Interrupted(str(checkpoint_path)) from None
     stop_request.restore()
 
@@ -342,6 +370,8 @@ def train_population(
     progress.report(members, force=True)
     progress.close()
     envs.close()
+    if evaluator is not None:
+        evaluator.close()
     return [_result(m) for m in members]
 
 
