@@ -111,6 +111,19 @@ def test_variants_experiment_loads_and_every_reward_fits_its_task():
     driver.check_inputs(spec)  # every rulebook compiles into its task's env, every map loads
 
 
+def test_log_lidar_experiment_differs_between_profiles_only_in_the_scaling():
+    specs = {p: load(REPO / "experiments" / "log-lidar.yaml", p) for p in ("default", "linear", "quick")}
+    plans = {p: make_plan(s, REPO / "runs" / "unused") for p, s in specs.items()}
+    log, linear = (plans[p].trainings[0].config for p in ("default", "linear"))
+    assert log["env_kwargs"]["lidar_scaling"] == "log" and linear["env_kwargs"]["lidar_scaling"] == "linear"
+    same = {k: v for k, v in log.items() if k != "env_kwargs"}
+    assert same == {k: v for k, v in linear.items() if k != "env_kwargs"} and same["eval_every"] == 10000
+    assert {e.checkpoint for p in plans.values() for e in p.evaluations} == {"best"}
+    drivers = driver_runs(specs["default"], REPO / "runs" / "unused")
+    assert drivers[0].drivers[0] == "potential field" and dict(drivers[0].env_kwargs) == {"lidar_scaling": "log"}
+    driver.check_inputs(specs["quick"])
+
+
 def test_evaluating_the_best_actor_needs_evaluations_during_training(tmp_path):
     best = TWO_TASKS.replace("  tasks: 6\n", "  tasks: 6\n  checkpoint: best\n")
     with pytest.raises(SpecError, match=r"two.yaml:\d+: evaluation.checkpoint: best needs evaluations during training"):
