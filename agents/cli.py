@@ -199,6 +199,10 @@ def run_train(args: argparse.Namespace) -> int:
     c = result.counters
     average = f"average reward {result.average_reward:.3f}" if c.episodes else "no episode finished"
     print(f"stopped on {result.reason}: {c.episodes} episodes, {c.global_step} steps, {average}; run directory {run}")
+    from agents.population import selection
+
+    if (best := selection.summary(run)) is not None:
+        print(best)
     return 0
 
 

@@ -96,3 +96,16 @@ def test_starting_over_with_force_removes_an_old_best(tmp_path):
     assert (run / BEST).exists() and (run / LOG).exists()
     rundir.prepare_new(run, force=True)  # what `fuzzynav train --out RUN --force` does first
     assert [p.name for p in run.iterdir()] == ["notes.txt"]  # a stale best.pt would pass for the new run's
+
+
+def test_train_command_names_the_best_actor_and_evaluate_reads_it(tmp_path, capsys):
+    from agents.cli import main
+
+    out = tmp_path / "run"
+    args = ["train", "--rulebook", str(PAPER), "--seed", "0", "--steps", "200", "--out", str(out), "--no-progress"]
+    sets = ["--set", "eval_every=100", "--set", "eval_episodes=2", "--set", "env_kwargs={episode_steps: 60}"]
+    assert main(args + sets) == 0
+    printed = capsys.readouterr().out
+    assert f"best actor {out / BEST}: step " in printed and "(2 evaluations)" in printed
+    code = main(["evaluate", str(out / BEST), "--tasks", "2", "--trajectories", "0", "--out", str(tmp_path / "e")])
+    assert code == 0 and (tmp_path / "e" / "evaluation.json").exists()

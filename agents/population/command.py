@@ -131,6 +131,7 @@ def run_population(args: argparse.Namespace) -> int:
     import torch
 
     from agents import cli
+    from agents.population import selection
     from agents.population.progress import PopulationProgress
     from agents.population.trainer import AgentSpec, Interrupted, train_population
 
@@ -161,6 +162,8 @@ def run_population(args: argparse.Namespace) -> int:
         c = result.counters
         average = f"average reward {result.average_reward:.3f}" if c.episodes else "no episode finished"
         print(f"{spec.run_dir}: stopped on {result.reason}: {c.episodes} episodes, {c.global_step} steps, {average}")
+        if (best := selection.summary(spec.run_dir)) is not None:
+            print(f"{spec.run_dir}: {best}")
     return 0
 
 

@@ -12,7 +12,9 @@ random stream, so a run's episodes are the same with evaluations as without.
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -68,6 +70,19 @@ def record(member, step: int, outcome: dict, k: int) -> bool:
     entry["best"] = entry["mean_return"] > best
     member.evaluations.append(entry)
     return entry["best"]
+
+
+def summary(run_dir: Path) -> str | None:
+    """One line on the run's best actor, for the CLIs; None without evaluations."""
+    path = Path(run_dir) / LOG
+    if not path.is_file():
+        return None
+    data = json.loads(path.read_text(encoding="utf-8"))
+    b, n = data["best"], len(data["evaluations"])
+    return (
+        f"best actor {Path(run_dir) / BEST}: step {b['step']}, mean return {b['mean_return']:.1f} +- "
+        f"{b['return_stderr']:.1f}, survival {b['success_rate']:.0%} on the evaluation tasks ({n} evaluations)"
+    )
 
 
 def write(member, payload: dict | None) -> None:
