@@ -13,7 +13,7 @@ import io
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +37,9 @@ class Contender:
     name: str
     kind: str
     policy: Policy
+    env_kwargs: dict = field(default_factory=dict)
+    """what the policy needs of the env besides map and rulebook: a trained agent's training env
+    (its lidar scaling, say), so it is probed on the observations it learned from."""
 
 
 @dataclass(frozen=True)
@@ -110,7 +113,23 @@ def trained_agent(run_dir: Path, name: str | None = None) -> Contender:
             return actor(torch.from_numpy(np.ascontiguousarray(obs, dtype=np.float32))).numpy()
 
     run = Path(run_dir)
-    return Contender(name or f"agent {(run if run.is_dir() else run.parent).name}", "agent", policy)
+    env = {k: v for k, v in config.env_kwargs.items() if k not in ("map", "rulebook")}
+    return Contender(name or f"agent {(run if run.is_dir() else run.parent).name}", "agent", policy, env)
+
+
+def agents_env(agents: list[Contender], env_kwargs: dict) -> dict:
+    """The env every agent was trained on (their env kwargs, which must agree with each other
+    and with `env_kwargs`); ValueError naming the first disagreement."""
+    out, source = dict(env_kwargs), dict.fromkeys(env_kwargs, "the probe's env")
+    for agent in agents:
+        for key, value in agent.env_kwargs.items():
+            if key in out and out[key] != value:
+                raise ValueError(
+                    f"{agent.name} was trained with {key}={value!r}, {source[key]} has {key}={out[key]!r}: "
+                    "probe agents trained on different envs separately"
+                )
+            out[key], source[key] = value, agent.name
+    return out
 
 
 def rollout(contenders: list[Contender], env_id: str, env_kwargs: dict, episodes: int, seed: int) -> dict:
@@ -218,12 +237,11 @@ def probe(
         raise ValueError("episodes must be >= 1")
     if task not in TASK_ENV_IDS:
         raise ValueError(f"task must be one of {', '.join(TASK_ENV_IDS)}, got {task!r}")
-    kwargs = {**(env_kwargs or {}), "map": map_name, "rulebook": str(rulebook)}
-    lidar = Lidar.of_env(kwargs)
     leaves = [Path(a).name for a in agents]  # runs/x/seed0 and runs/y/seed0: named by their paths
     labels = [f"agent {a}" if leaves.count(Path(a).name) > 1 else None for a in agents]
-    contenders = scripted(task, lidar, seed, drivers)
-    contenders += [trained_agent(Path(a), label) for a, label in zip(agents, labels)]
+    trained = [trained_agent(Path(a), label) for a, label in zip(agents, labels)]
+    kwargs = {**agents_env(trained, env_kwargs or {}), "map": map_name, "rulebook": str(rulebook)}
+    contenders = scripted(task, Lidar.of_env(kwargs), seed, drivers) + trained
     names = [c.name for c in contenders]
     if len(set(names)) != len(names):
         raise ValueError(f"a driver or agent is named twice: {', '.join(n for n in names if names.count(n) > 1)}")

@@ -125,6 +125,32 @@ def test_trained_agent_beside_the_drivers(tmp_path, capsys):
     assert "warning: trained agent tiny earns less than the scripted driver 'reflex'" in err
 
 
+def test_an_agent_is_probed_on_the_env_it_was_trained_on(tmp_path, capsys, monkeypatch):
+    small = ["--set", "actor_hidden=[8]", "--set", "critic_hidden=[8]", "--set", "batch_size=8", "--no-progress"]
+    runs = {}
+    for scaling in ("log", "linear"):
+        runs[scaling] = tmp_path / scaling
+        env = f"env_kwargs={{lidar_scaling: {scaling}, episode_steps: 30}}"
+        argv = ["train", "--rulebook", str(PAPER), "--steps", "40", "--out", str(runs[scaling]), "--set", env]
+        assert main([*argv, *small]) == 0
+    seen = {}
+
+    def rollout(contenders, env_id, kwargs, episodes, seed):
+        seen.update(kwargs=kwargs, lidar=contenders[0].policy.lidar.scaling)
+        return {
+            c.name: {k: np.zeros(episodes) for k in ("return", "steps", "success", "collision", "path_length", "time")}
+            for c in contenders
+        }
+
+    monkeypatch.setattr("agents.probe.rollout", rollout)
+    probe(PAPER, "simple", episodes=2, agents=[runs["log"]], drivers=["reflex"])
+    assert seen["kwargs"]["lidar_scaling"] == "log" and seen["kwargs"]["episode_steps"] == 30 and seen["lidar"] == "log"
+    code, _, err = run_cli(capsys, PAPER, "--episodes", 2, "--agent", runs["log"], "--agent", runs["linear"])
+    assert (
+        code == 1 and "agent linear was trained with lidar_scaling='linear', agent log has lidar_scaling='log'" in err
+    )
+
+
 def test_chart_is_written_and_never_overwritten_unasked(tmp_path, capsys):
     pytest.importorskip("matplotlib", reason="the chart needs matplotlib (pip install 'fuzzyc[plot]')")
     chart = tmp_path / "probe.png"
