@@ -237,8 +237,9 @@ def probe(
         raise ValueError("episodes must be >= 1")
     if task not in TASK_ENV_IDS:
         raise ValueError(f"task must be one of {', '.join(TASK_ENV_IDS)}, got {task!r}")
-    leaves = [Path(a).name for a in agents]  # runs/x/seed0 and runs/y/seed0: named by their paths
-    labels = [f"agent {a}" if leaves.count(Path(a).name) > 1 else None for a in agents]
+    # a run by its directory's name, a checkpoint file as run/file; runs/x/seed0 and runs/y/seed0 by their paths
+    leaves = [Path(a).name if Path(a).is_dir() else f"{Path(a).parent.name}/{Path(a).name}" for a in agents]
+    labels = [f"agent {a}" if leaves.count(leaf) > 1 else f"agent {leaf}" for a, leaf in zip(agents, leaves)]
     trained = [trained_agent(Path(a), label) for a, label in zip(agents, labels)]
     kwargs = {**agents_env(trained, env_kwargs or {}), "map": map_name, "rulebook": str(rulebook)}
     contenders = scripted(task, Lidar.of_env(kwargs), seed, drivers) + trained
