@@ -158,6 +158,36 @@ def _probor(a, b, out, prod=None):
     return np.subtract(out, prod, out=out)
 
 
+def unit_form(t, chains):
+    """Each unit's strength as the max (or sum) over its members' weighted AND chains of work
+    rows (``chains[member]``: tuples of W rows): [atom, chain, unit] indices into W (padding:
+    the row of ones for short chains, the row of zeros for short units) and the weights
+    [chain, unit, 1], None where all are 1."""
+    n_units, zero = len(t.unit_members) - 1, len(t.atom_row) + len(t.node_op)
+    members = [range(t.unit_members[u], t.unit_members[u + 1]) for u in range(n_units)]
+    per_unit = [[(c, float(t.member_weight[e])) for e in unit for c in chains[e]] for unit in members]
+    arity = max((len(c) for slots in per_unit for c, _ in slots), default=1)
+    depth = max((len(slots) for slots in per_unit), default=1)
+    index = np.full((arity, depth, n_units), zero, dtype=np.intp)
+    scale = np.zeros((depth, n_units, 1))
+    for u, slots in enumerate(per_unit):
+        for k, (c, wt) in enumerate(slots):
+            index[:, k, u] = list(c) + [zero + 1] * (arity - len(c))
+            scale[k, u, 0] = wt
+    return index, None if not np.any(scale[index[0] != zero] != 1.0) else scale
+
+
+def expression_program(t, o):
+    """Output ``o``'s expression instructions (``lowered``'s ``expr_*``) as (its first
+    instruction's id, [(op name, a, b, c, value)]), what ``run_expression`` runs."""
+    first, last = int(t.output_exprs[o]), int(t.output_exprs[o + 1])
+    program = [
+        (EXPR_OPS[int(t.expr_op[k])], *(int(a) for a in t.expr_arg[k]), float(t.expr_value[k]))
+        for k in range(first, last)
+    ]
+    return first, program
+
+
 class Interpreter:
     """``Interpreter(tables, policies, integrate).evaluate(X, ws)`` (or ``.row(values, ws)``):
     ``policies`` an ``InputPolicies``, ``ws(name, *shape)`` scratch buffers (a ``Workspace``:
@@ -210,9 +240,9 @@ class Interpreter:
             self.groups.append((A + k, A + j, op, _rows(t.node_a[k:j]), _rows(t.node_b[k:j]) if op != "not" else None))
         # unit strengths from their members' roots, and up to SMALL rows from their AND chains
         self.n_units = len(t.unit_members) - 1
-        self.members = self._unit_form([[(int(r),)] for r in t.member_root])
+        self.members = unit_form(t, [[(int(r),)] for r in t.member_root])
         chains = None if self.and_prod or self.add or not self.n_units else _chains(t, A, not self.or_probor)
-        self.flat = None if chains is None else self._unit_form(chains)
+        self.flat = None if chains is None else unit_form(t, chains)
         if self.flat is not None and self.flat[0].size > MAX_CHAIN_CELLS:
             self.flat = None
         # per output in evaluation order: the method for its kind and what it reads
@@ -220,24 +250,6 @@ class Interpreter:
         for o in t.output_order:
             kind, data = self._output(int(o))
             self.steps.append((getattr(self, "_" + kind), int(o), data))
-
-    def _unit_form(self, chains):
-        """Each unit's strength as the max (or sum) over its members' weighted AND chains of work
-        rows (``chains[member]``: tuples of W rows): [atom, chain, unit] indices into W (padding:
-        the row of ones for short chains, the row of zeros for short units) and the weights
-        [chain, unit, 1], None where all are 1."""
-        t, zero = self.t, self.n_work
-        members = [range(t.unit_members[u], t.unit_members[u + 1]) for u in range(self.n_units)]
-        per_unit = [[(c, float(t.member_weight[e])) for e in unit for c in chains[e]] for unit in members]
-        arity = max((len(c) for slots in per_unit for c, _ in slots), default=1)
-        depth = max((len(slots) for slots in per_unit), default=1)
-        index = np.full((arity, depth, self.n_units), zero, dtype=np.intp)
-        scale = np.zeros((depth, self.n_units, 1))
-        for u, slots in enumerate(per_unit):
-            for k, (c, wt) in enumerate(slots):
-                index[:, k, u] = list(c) + [zero + 1] * (arity - len(c))
-                scale[k, u, 0] = wt
-        return index, None if not np.any(scale[index[0] != zero] != 1.0) else scale
 
     def _output(self, o):
         t = self.t
@@ -277,12 +289,7 @@ class Interpreter:
             )
             return kind, (units, n + p1 - p0, pairs, band, coef, degree, float(t.band_center[o]))
         if kind == "expression":
-            first, last = int(t.output_exprs[o]), int(t.output_exprs[o + 1])
-            program = [
-                (EXPR_OPS[int(t.expr_op[k])], *(int(a) for a in t.expr_arg[k]), float(t.expr_value[k]))
-                for k in range(first, last)
-            ]
-            return kind, (first, program)
+            return kind, expression_program(t, o)
         return kind, units
 
     def _kit(self, B):

@@ -26,9 +26,9 @@ from fuzzyc.compiler import exact_per_row, lowered
 from fuzzyc.compiler import membership_array as mfa
 from fuzzyc.compiler.defuzzify import MATLAB_DEFUZZIFIERS
 from fuzzyc.compiler.input_policy import InputPolicies
-from fuzzyc.compiler.interpret_numpy import check_names, run_expression
+from fuzzyc.compiler.interpret_numpy import _runs, check_names, expression_program, run_expression, unit_form
 from fuzzyc.compiler.kernel import KernelInput, KernelOutput
-from fuzzyc.compiler.lowered import DEFUZZIFIERS, EXPR_OPS, NODE_OPS, OUTPUT_KINDS, SHAPES
+from fuzzyc.compiler.lowered import DEFUZZIFIERS, NODE_OPS, OUTPUT_KINDS, SHAPES
 from fuzzyc.compiler.plan import Plan
 
 CHUNK = 4096
@@ -175,32 +175,24 @@ class TorchKernel:
         self._power = self._ops.array(t.atom_power).reshape(-1, 1) if np.any(t.atom_power != 1.0) else None
         self._negated = torch.as_tensor(t.atom_negated != 0).reshape(-1, 1) if np.any(t.atom_negated) else None
         # antecedent nodes: runs of one (level, op), each one stacked operation
-        self._groups, k = [], 0
-        while k < M:
-            j = k
-            while j < M and t.node_level[j] == t.node_level[k] and t.node_op[j] == t.node_op[k]:
-                j += 1
+        self._groups = []
+        for k, j in _runs(M, lambda k, j: t.node_level[j] == t.node_level[k] and t.node_op[j] == t.node_op[k]):
             op = NODE_OPS[int(t.node_op[k])]
             self._groups.append((op, _long(t.node_a[k:j]), _long(t.node_b[k:j]) if op != "not" else None))
-            k = j
-        # unit strengths: members padded to the largest unit with the zero row after the work rows
-        U = self.n_units = len(t.unit_members) - 1
-        sizes = np.diff(t.unit_members)
-        unit = np.repeat(np.arange(U), sizes)
-        slot = np.arange(len(unit)) - np.repeat(t.unit_members[:-1], sizes)  # each member's place in its unit
-        index = np.full((int(sizes.max()) if U else 0, U), A + M, dtype=np.int64)
-        index[slot, unit] = t.member_root
-        scale, rules = np.zeros(index.shape + (1,)), np.zeros_like(index)
-        scale[slot, unit, 0], rules[slot, unit] = t.member_weight, t.member_rule
+        # unit strengths: members [slot, unit] padded to the largest unit with the zero row after the work rows
+        self.n_units = len(t.unit_members) - 1
+        (index,), scale = unit_form(t, [[(int(r),)] for r in t.member_root])
         self._member_index = _long(index)
-        self._member_scale = self._ops.array(scale) if np.any(t.member_weight != 1.0) else None
+        self._member_scale = None if scale is None else self._ops.array(scale)
         # rule weights as one leaf tensor where every member is one rule (merge_rules=False);
         # merged plans keep their weights as constants
         self.rule_weights = None
         if all(o.unit_rules is not None for o in plan.fuzzy_outputs):
             weights = [r.weight for r in plan.rules]
             self.rule_weights = torch.tensor(weights, dtype=self.dtype, requires_grad=requires_grad)
-            self._member_rule, self._member_real = _long(rules), self._ops.array(index != A + M)[:, :, None]
+            rules = np.zeros_like(index)  # padding reads rule 0, times the zero row's 0
+            rules.T[index.T != A + M] = t.member_rule  # members in unit order, as the mask reads them
+            self._member_rule = _long(rules)
         self._exact_tables = exact_per_row.tables(plan) if defuzz == "exact" else {}
         self._units = [slice(int(a), int(b)) for a, b in zip(t.output_units[:-1], t.output_units[1:])]
         self._steps = [self._output(int(o)) for o in t.output_order]
@@ -215,12 +207,7 @@ class TorchKernel:
         keys = self._unit_keys[units]
         shapes = [SHAPES[int(t.term_shape[r])] for r in t.unit_term[units]]
         if kind == "expression":
-            first, last = int(t.output_exprs[o]), int(t.output_exprs[o + 1])
-            program = [
-                (EXPR_OPS[int(t.expr_op[k])], *(int(a) for a in t.expr_arg[k]), float(t.expr_value[k]))
-                for k in range(first, last)
-            ]
-            return self._expression, o, (first, program)
+            return self._expression, o, expression_program(t, o)
         if kind == "sugeno":
             return self._sugeno, o, (units, keys, [s == "linear" for s in shapes])
         data = (units, _by_shape(t.term_shape[t.unit_term[units]], keys), shapes, keys)
@@ -314,8 +301,8 @@ class TorchKernel:
         if not self.n_units:
             return W[:0]
         F = torch.cat([W, torch.zeros((1, B), dtype=self.dtype)], dim=0)[self._member_index]  # [slot, U, B]
-        if self.rule_weights is not None:  # each member's own rule's weight, 0 for padding
-            F = F * (self.rule_weights[self._member_rule][:, :, None] * self._member_real)
+        if self.rule_weights is not None:  # each member's own rule's weight (padding: 0 already)
+            F = F * self.rule_weights[self._member_rule][:, :, None]
         elif self._member_scale is not None:
             F = F * self._member_scale
         return F.sum(dim=0) if self.add else F.amax(dim=0)
@@ -342,15 +329,10 @@ class TorchKernel:
     def _aggregate(self, S, M):
         """S [B, U], M [B or 1, U, P] -> aggregated set [B, P]: max and sum by one reduce over
         the units (a fold costs 10-30 % more), probabilistic OR folded as numpy folds it."""
+        if self.aggregation == 2:
+            return exact_per_row.aggregate(self._ops, S, M.unbind(1), self.impl_prod, "probor")
         V = S[:, :, None] * M if self.impl_prod else torch.minimum(S[:, :, None], M)
-        if self.aggregation == 0:
-            return V.amax(dim=1)
-        if self.aggregation == 1:
-            return V.sum(dim=1)
-        acc = V[:, 0]  # probabilistic OR folded as ``exact_per_row.aggregate`` folds it, for the same reason
-        for u in range(1, V.shape[1]):
-            acc = acc + V[:, u] - acc * V[:, u]
-        return acc
+        return V.amax(dim=1) if self.aggregation == 0 else V.sum(dim=1)
 
     def _grid(self, o, data, X, S, OUT):
         units, groups, _, keys, grid, singletons = data
