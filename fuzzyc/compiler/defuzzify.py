@@ -32,14 +32,7 @@ def grid_tables(plan: Plan, out: FuzzyOutputPlan):
 
 
 # --- MATLAB's defuzzifiers on an aggregated curve AGG [S, B] (vectorised over the batch) ---
-
-
-def centroid(agg, grid, no_fire, out):
-    num = grid @ agg
-    den = agg.sum(axis=0)
-    out[...] = no_fire
-    np.divide(num, den, out=out, where=den > 0)
-    return out
+# (not the centroid: the interpreters sum it themselves)
 
 
 def bisector(agg, grid, no_fire, out):
@@ -76,4 +69,4 @@ def lom(agg, grid, no_fire, out):
     return out
 
 
-MATLAB_DEFUZZIFIERS = {"centroid": centroid, "bisector": bisector, "mom": mom, "som": som, "lom": lom}
+MATLAB_DEFUZZIFIERS = {"bisector": bisector, "mom": mom, "som": som, "lom": lom}

@@ -184,9 +184,10 @@ def _set_at(S, t: ExactTables):
     return lambda Y: aggregate(ROWS, S, (mfn.evaluate(s, Y) for s in t.shapes), prod, t.aggregation)
 
 
-def evaluate(S, t: ExactTables, out):
-    """Output values into ``out`` [B] from unit strengths S [n_units, B]."""
-    S = S.T
+def evaluate(tables: dict, o: int, S, out):
+    """Output ``o``'s values into ``out`` [B] from its unit strengths S [n_units, B] (``tables``:
+    what ``tables(plan)`` returns)."""
+    S, t = S.T, tables[o]
     if t.segments is None:
         a, h, f = adaptive(S, t)
         value, fired = mesh_max_set(S, t, a, h, f) if t.defuzzifier in MAX_SET else mesh_value(ROWS, a, h, f, t)

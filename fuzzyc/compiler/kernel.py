@@ -48,12 +48,6 @@ class _Fused:
     clips: bool  # every policy is clip or matlab: the loop clips (and takes single rows) itself
 
 
-def _integrate(exact, o, S, out):
-    from fuzzyc.compiler import exact_per_row
-
-    exact_per_row.evaluate(S, exact[o], out)
-
-
 class Kernel:
     """``kernel(X)`` with X ``[B, n_inputs]`` in ``kernel.inputs`` order, or ``kernel(**arrays)``
     by input name; returns ``[B]`` for one output, ``[B, n_outputs]`` otherwise."""
@@ -69,7 +63,7 @@ class Kernel:
         if np.any(tables.output_kind == lowered.ROWS):
             from fuzzyc.compiler import exact_per_row
 
-            integrate = partial(_integrate, exact_per_row.tables(plan))
+            integrate = partial(exact_per_row.evaluate, exact_per_row.tables(plan))
         self._interpret = Interpreter(tables, self.policies, integrate)
         self._local = threading.local()  # per-thread buffers: kernels may be shared
         self._names = tuple(i.name for i in plan.inputs)

@@ -186,14 +186,8 @@ def membership(shape, p, o, x):
 
 @_jit
 def _defuzzify(kind, agg, grid, no_fire):
+    """MATLAB's defuzzifiers but the centroid (its sums run in the callers' loops over the samples)."""
     S = agg.shape[0]
-    if kind == 0:  # centroid
-        num = 0.0
-        den = 0.0
-        for i in range(S):
-            num += grid[i] * agg[i]
-            den += agg[i]
-        return num / den if den > 0.0 else no_fire
     if kind == 1:  # bisector: the first sample where the running area reaches half
         total = 0.0
         for i in range(S):
@@ -257,65 +251,6 @@ def _centroid_min_max(strength, cover_unit, cover_mu, grid, o, num, den, n):
             t = max(min(strength[u0, r], m0), min(strength[u1, r], m1))
             num[r] += yi * t
             den[r] += t
-
-
-@_jit
-def _bands_block(
-    strength,
-    u0,
-    n_units,
-    sub,
-    p0,
-    p1,
-    pair_left,
-    pair_right,
-    b0,
-    b1,
-    band_subset,
-    band_h0,
-    band_width,
-    band_coef,
-    num,
-    den,
-    n,
-):
-    """Exact mode's closed form for one output over a block (``lowered``: unit strengths, then
-    the subsets' minimums, then the clipped band polynomials summed): num [moment about the
-    centre], den [area]; the output's pairs are ``p0:p1``, its bands ``b0:b1``."""
-    for k in range(n_units):
-        for r in range(n):
-            sub[k, r] = strength[u0 + k, r]
-    for p in range(p0, p1):
-        dst, a, b = n_units + p - p0, pair_left[p], pair_right[p]
-        for r in range(n):
-            sub[dst, r] = min(sub[a, r], sub[b, r])
-    for r in range(n):
-        num[r] = 0.0
-        den[r] = 0.0
-    for b in range(b0, b1):
-        k, h0, width = band_subset[b], band_h0[b], band_width[b]
-        m0, m1, m2 = band_coef[b, 0, 0], band_coef[b, 0, 1], band_coef[b, 0, 2]
-        a0, a1, a2 = band_coef[b, 1, 0], band_coef[b, 1, 1], band_coef[b, 1, 2]
-        for r in range(n):
-            v = min(max(sub[k, r] - h0, 0.0), width)
-            num[r] += v * (m0 + v * (m1 + v * m2))
-            den[r] += v * (a0 + v * (a1 + v * a2))
-
-
-@_jit
-def _sugeno_block(strength, u0, u1, x, coef, const, num, den, n):
-    """Sugeno over a block: num = sum strength * (coef @ x + const), den = sum strength."""
-    for r in range(n):
-        num[r] = 0.0
-        den[r] = 0.0
-    for u in range(u0, u1):
-        for r in range(n):
-            level = 0.0
-            for k in range(coef.shape[1]):
-                level += coef[u, k] * x[k, r]
-            level += const[u]
-            num[r] += strength[u, r] * level
-            den[r] += strength[u, r]
 
 
 @_jit
@@ -421,14 +356,36 @@ def evaluate(X, OUT, ints, floats, scratch):
                     OUT[o, start + r] = no_fire[o]
                 continue
             if kind == BANDS or kind == SUGENO:
-                if kind == BANDS:
-                    _bands_block(
-                        strength, u0, output_units[o + 1] - u0, sub, output_pairs[o], output_pairs[o + 1], pair_left,
-                        pair_right, output_bands[o], output_bands[o + 1], band_subset, band_h0, band_width, band_coef,
-                        num, den, n,
-                    )  # fmt: skip
-                else:
-                    _sugeno_block(strength, u0, output_units[o + 1], x, level_coef, level_const, num, den, n)
+                for r in range(n):
+                    num[r] = 0.0
+                    den[r] = 0.0
+                if kind == SUGENO:  # num = sum strength * (coef @ x + const), den = sum strength
+                    for u in range(u0, output_units[o + 1]):
+                        for r in range(n):
+                            level = 0.0
+                            for k in range(n_in):
+                                level += level_coef[u, k] * x[k, r]
+                            level += level_const[u]
+                            num[r] += strength[u, r] * level
+                            den[r] += strength[u, r]
+                else:  # exact mode's closed form (``lowered``): num [moment about the centre], den [area]
+                    # unit strengths, then the subsets' minimums, then the clipped band polynomials summed
+                    n_units, p0 = output_units[o + 1] - u0, output_pairs[o]
+                    for k in range(n_units):
+                        for r in range(n):
+                            sub[k, r] = strength[u0 + k, r]
+                    for p in range(p0, output_pairs[o + 1]):
+                        dst, left, right = n_units + p - p0, pair_left[p], pair_right[p]
+                        for r in range(n):
+                            sub[dst, r] = min(sub[left, r], sub[right, r])
+                    for band in range(output_bands[o], output_bands[o + 1]):
+                        k, h0, width = band_subset[band], band_h0[band], band_width[band]
+                        m0, m1, m2 = band_coef[band, 0, 0], band_coef[band, 0, 1], band_coef[band, 0, 2]
+                        a0, a1, a2 = band_coef[band, 1, 0], band_coef[band, 1, 1], band_coef[band, 1, 2]
+                        for r in range(n):
+                            v = min(max(sub[k, r] - h0, 0.0), width)
+                            num[r] += v * (m0 + v * (m1 + v * m2))
+                            den[r] += v * (a0 + v * (a1 + v * a2))
                 for r in range(n):
                     if kind == SUGENO:
                         fired = den[r] != 0.0
