@@ -32,16 +32,17 @@ MAX_SUBSETS = 64
 
 @dataclass(frozen=True)
 class Bands:
-    """``u = clip(s[subset] - h0, 0, width)``; ``[moment, area] = coef @ [u; u^2; u^3]``.
+    """One output's fields of ``lowered``'s closed form: the subsets of size >= 2 after the units,
+    each ``min(s[pair_left], s[pair_right])``; ``u = clip(s[subset] - h0, 0, width)`` per band;
+    ``[moment, area] = sum over bands of coef[band] @ [u, u^2, u^3]``. Moments are about
+    ``center`` (the middle of the output range) to keep precision."""
 
-    Moments are about ``center`` (the middle of the output range) to keep precision.
-    """
-
-    pairs: tuple[tuple[int, ...], ...]  # unit subsets of size >= 2, after the singletons
-    subset: np.ndarray  # [n_bands] index into [units..., pairs...]
-    h0: np.ndarray  # [n_bands, 1]
-    width: np.ndarray  # [n_bands, 1]
-    coef: np.ndarray  # [2, 3 * n_bands]
+    pair_left: list[int]
+    pair_right: list[int]
+    subset: list[int]
+    h0: list[float]
+    width: list[float]
+    coef: list  # [n_bands, 2 (moment, area), 3 (powers of u)]
     center: float
 
 
@@ -103,32 +104,24 @@ def min_max_bands(units_shapes, lo: float, hi: float) -> Bands | None:
     found = _overlapping_subsets(len(units_shapes), overlap)
     if found is None:
         return None
-    pairs = tuple(units for units, _ in found if len(units) > 1)
-    subset_index = {units: i for i, (units, _) in enumerate(found)}
-    sub, h0, width, area, moment = [], [], [], [], []
+    pairs = [units for units, _ in found if len(units) > 1]
+    subset_index = {units: i for i, (units, _) in enumerate(found)}  # a singleton (u,) is u
+    sub, h0, width, coef = [], [], [], []
     for units, segs in found:
         sign = 1.0 if len(units) % 2 else -1.0  # inclusion-exclusion
         for h, w, a, m in _bands_of(segs, center):
             sub.append(subset_index[units])
             h0.append(h)
             width.append(w)
-            area.append([sign * c for c in a])
-            moment.append([sign * c for c in m])
-    area, moment = np.array(area).reshape(-1, 3), np.array(moment).reshape(-1, 3)
-    # coef columns: [u rows..., u^2 rows..., u^3 rows...]
-    coef = np.vstack([moment.T.reshape(-1), area.T.reshape(-1)])
-    return Bands(
-        pairs, np.array(sub, dtype=np.intp), np.array(h0).reshape(-1, 1), np.array(width).reshape(-1, 1), coef, center
-    )
+            coef.append([[sign * c for c in m], [sign * c for c in a]])
+    return Bands([subset_index[s[:-1]] for s in pairs], [s[-1] for s in pairs], sub, h0, width, coef, center)
 
 
 def linear_bands(units_shapes, lo: float, hi: float) -> Bands:
     """Prod implication with sum aggregation: area and moment are linear in each strength."""
     center, n = (lo + hi) / 2, len(units_shapes)
-    area_moment = np.array([integrals(s, lo, hi, center) for s in units_shapes]).reshape(n, 2)
-    coef = np.zeros((2, 3 * n))
-    coef[0, :n], coef[1, :n] = area_moment[:, 1], area_moment[:, 0]  # rows [moment, area]
-    return Bands((), np.arange(n, dtype=np.intp), np.zeros((n, 1)), np.full((n, 1), np.inf), coef, center)
+    coef = [[[m, 0.0, 0.0], [a, 0.0, 0.0]] for a, m in (integrals(s, lo, hi, center) for s in units_shapes)]
+    return Bands([], [], list(range(n)), [0.0] * n, [np.inf] * n, coef, center)
 
 
 def integrals(shape, lo, hi, center):

@@ -1,5 +1,5 @@
 """Exact mode, general case: the aggregated set integrated row by row, vectorised over rows, written
-once over the array namespace ``xp`` (``ROWS`` here, ``interpret_torch.TorchRows`` for torch,
+once over the array namespace ``xp`` (``ROWS`` here, ``interpret_torch.TorchOps`` for torch,
 which keeps the gradients) with the set itself given as a function ``set_at(Y [B, n]) -> [B, n]``.
 
 Piecewise-linear terms with max or sum aggregation: the aggregated set is linear between its
@@ -200,7 +200,7 @@ def evaluate(tables: dict, o: int, S, out):
 
 class NumpyRows(mfn.NumpyOps):
     """Row-wise operations on [B, K] arrays, for the code written once over ``xp``
-    (torch: ``interpret_torch.TorchRows``)."""
+    (torch: ``interpret_torch.TorchOps``)."""
 
     sqrt, isfinite = staticmethod(np.sqrt), staticmethod(np.isfinite)
     rowsum = staticmethod(lambda x: x.sum(axis=1))

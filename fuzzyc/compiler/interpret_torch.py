@@ -11,7 +11,7 @@ output sets (``cover_mu``, the bands) are recomputed here from the output terms 
 Vectorised as the numpy interpreter (``interpret_numpy``) is: membership rows one shape kind at a
 time (``membership_array`` on ``TorchOps``), the antecedent DAG one (level, op) run at a time, unit
 strengths by one padded reduce, the output set of all units on MATLAB's grid at once. Exact mode
-is ``exact_per_row``'s code on ``TorchRows``, numpy's adaptive mesh included. torch is imported
+is ``exact_per_row``'s code on ``TorchOps``, numpy's adaptive mesh included. torch is imported
 only here.
 """
 
@@ -37,8 +37,10 @@ MEMBERSHIP_SHAPES = frozenset(mfa.FUNCTIONS)
 
 
 class TorchOps:
-    """The array operations the shapes of ``membership_array`` use, for torch tensors of one
-    dtype: Python numbers become tensors of that dtype, so float32 stays float32."""
+    """The array operations the shapes of ``membership_array`` use, and the row-wise ones on
+    [B, K] tensors that ``exact_per_row`` writes its code over (numpy: ``exact_per_row.NumpyRows``),
+    for torch tensors of one dtype: Python numbers become tensors of that dtype, so float32 stays
+    float32."""
 
     def __init__(self, dtype):
         self.dtype = dtype
@@ -83,12 +85,7 @@ class TorchOps:
             y = torch.where(inside, ys[i] + (ys[i + 1] - ys[i]) * t, y)
         return torch.where(x >= xs[-1], ys[-1] + 0 * x, y)
 
-
-class TorchRows(TorchOps):
-    """Row-wise operations on [B, K] tensors, for the code ``exact_per_row`` writes once over
-    ``xp`` (numpy: ``exact_per_row.NumpyRows``)."""
-
-    sqrt, isfinite = staticmethod(torch.sqrt), staticmethod(torch.isfinite)
+    isfinite = staticmethod(torch.isfinite)
     rowsum = staticmethod(lambda x: x.sum(dim=1))
     rowmax = staticmethod(lambda x: x.amax(dim=1, keepdim=True))
     rowmin = staticmethod(lambda x: x.amin(dim=1, keepdim=True))
@@ -111,7 +108,7 @@ class TorchRows(TorchOps):
         return torch.as_tensor(np.asarray(v, dtype=np.float64), dtype=self.dtype)
 
 
-_long = TorchRows.index
+_long = TorchOps.index
 
 
 def _by_shape(codes, keys):
@@ -136,7 +133,7 @@ class TorchKernel:
     def __init__(self, plan: Plan, defuzz: str = "matlab", dtype=None, requires_grad: bool = True):
         self.plan, self.defuzz, self.backend = plan, defuzz, "torch"
         self.dtype = dtype or torch.float64
-        self._ops = TorchRows(self.dtype)
+        self._ops = TorchOps(self.dtype)
         self.inputs = tuple(KernelInput(i.name, i.signal, i.range, i.policy) for i in plan.inputs)
         self.outputs = tuple(KernelOutput(o.name, o.range) for o in plan.outputs)
         self.source = None
@@ -157,13 +154,8 @@ class TorchKernel:
             return key
 
         row_keys = [leaf((plan.inputs[r.input].name, r.term), [float(v) for v in r.shape.params()]) for r in plan.rows]
-        term_keys = [None] * len(t.term_shape)
-        for out in plan.fuzzy_outputs:
-            first = int(t.output_terms[out.index])
-            for k, term in enumerate(out.terms):
-                term_keys[first + k] = (out.name, term.name)
-        for term in t.unit_term:
-            r = int(term)
+        term_keys = [(out.name, term.name) for out in plan.fuzzy_outputs for term in out.terms]  # ``term_*`` order
+        for r in t.unit_term:
             leaf(term_keys[r], [float(v) for v in t.term_params[r, : t.term_n_params[r]]])
         self._unit_keys = [term_keys[int(r)] for r in t.unit_term]
         # membership rows, one stacked call per shape kind, then atoms
@@ -372,7 +364,7 @@ class TorchKernel:
         return value + torch.zeros(X.shape[1], dtype=self.dtype)
 
     def _exact(self, o, data, X, S, OUT):
-        """Exact mode through ``exact_per_row``'s code on ``TorchRows``: the closed forms between
+        """Exact mode through ``exact_per_row``'s code on ``TorchOps``: the closed forms between
         breakpoints of piecewise-linear sets, numpy's adaptive mesh for the others."""
         units, groups, shapes, keys = data
         S, t = S[units].T, self._exact_tables[o]  # [B, U]

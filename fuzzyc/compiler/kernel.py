@@ -71,14 +71,13 @@ class Kernel:
         self.jit = loop is not None
         self._fused = None
         if loop is not None:
-            from fuzzyc.compiler.loop_numba import pack, row_work_size, scratch_size
+            from fuzzyc.compiler.loop_numba import pack
 
             # the tables packed with the clip bounds where the loop clips, else with none
             clips = all(i.policy in ("clip", "matlab") for i in plan.inputs)
             n, pol = self._n, self.policies
             lo, hi = (pol.clip_lo[:, 0], pol.clip_hi[:, 0]) if clips else (np.full(n, -np.inf), np.full(n, np.inf))
-            sizes = scratch_size(tables, n), row_work_size(tables, n)
-            self._fused = _Fused(*loop, *pack(tables, lo, hi), *sizes, clips)
+            self._fused = _Fused(*loop, *pack(tables, lo, hi), clips)
 
     @cached_property
     def source(self) -> str:

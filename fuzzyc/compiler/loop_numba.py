@@ -33,9 +33,10 @@ AND_PROD, OR_PROBOR, IMPL_PROD, AGG_KIND, COMBINE_ADD, DEFUZZ = range(6)
 WTSUM = DEFUZZIFIERS.index("wtsum")
 
 
-def pack(t, lo, hi) -> tuple[np.ndarray, np.ndarray]:
-    """The tables as (ints, floats) in the layout above; ``floats`` starts with the inputs'
-    clip bounds ``lo`` then ``hi`` (+-inf for none)."""
+def pack(t, lo, hi) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """The tables as (ints, floats) in the layout above, ``floats`` starting with the inputs'
+    clip bounds ``lo`` then ``hi`` (+-inf for none), and the doubles of scratch ``evaluate``
+    needs per thread and ``evaluate_row`` needs."""
     header = np.zeros(HEAD + 2 * len(t), dtype=np.int64)
     header[N_IN], header[N_SAMPLES], header[COVER_DEPTH] = len(lo), t.grid.shape[1], t.cover_unit.shape[2]
     parts = {"i": [header], "f": [np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)]}
@@ -46,23 +47,11 @@ def pack(t, lo, hi) -> tuple[np.ndarray, np.ndarray]:
         at[a.dtype.kind] += len(a)
         header[HEAD + 2 * k + 1] = at[a.dtype.kind]
         parts[a.dtype.kind].append(a)
-    return np.concatenate(parts["i"]), np.concatenate(parts["f"])
-
-
-def _rows(t, n_inputs: int) -> int:
-    """Values per row of work: inputs, memberships, atoms and nodes, unit strengths, samples, subsets."""
-    U = len(t.unit_members) - 1
-    return n_inputs + len(t.row_input) + len(t.atom_row) + len(t.node_op) + U + t.grid.shape[1] + U + len(t.pair_left)
-
-
-def scratch_size(t, n_inputs: int) -> int:
-    """Doubles of per-thread scratch ``evaluate`` needs (the covers' padding, a spare, num, den, the samples)."""
-    return (_rows(t, n_inputs) + 4) * BLOCK + t.grid.shape[1]
-
-
-def row_work_size(t, n_inputs: int) -> int:
-    """Doubles of work space ``evaluate_row`` needs, with the covers' padding."""
-    return _rows(t, n_inputs) + 1
+    # values per row of work: inputs, memberships, atoms and nodes, unit strengths, samples, subsets
+    U, S = len(t.unit_members) - 1, t.grid.shape[1]
+    work = len(lo) + len(t.row_input) + len(t.atom_row) + len(t.node_op) + U + S + U + len(t.pair_left)
+    # a block of each, the covers' padding, a spare, num, den and the samples; one row, with the padding
+    return np.concatenate(parts["i"]), np.concatenate(parts["f"]), (work + 4) * BLOCK + S, work + 1
 
 
 @_jit
@@ -257,7 +246,7 @@ def _centroid_min_max(strength, cover_unit, cover_mu, grid, o, num, den, n):
 def evaluate(X, OUT, ints, floats, scratch):
     """X [n_inputs, B] raw inputs, clipped here to the bounds at the head of ``floats`` (+-inf
     for none); OUT [n_outputs, B] written; ``ints``/``floats`` are ``pack``'s tables,
-    ``scratch`` at least ``scratch_size`` doubles. Returns -1, or the first row with a
+    ``scratch`` at least ``pack``'s doubles for it. Returns -1, or the first row with a
     NaN input (OUT is then incomplete: the caller raises)."""
     n_in, S, D = ints[N_IN], ints[N_SAMPLES], ints[COVER_DEPTH]
     row_input, row_shape = _table(ints, ints, FIELD.row_input), _table(ints, ints, FIELD.row_shape)
@@ -457,7 +446,7 @@ def evaluate_row(values, ints, floats, work, out):
     """One row, the values a tuple of floats, into ``out`` [n_outputs]: the arithmetic of
     ``evaluate`` for one row, every table read at its offset (no slices, so no array objects:
     the simulator calls this once per step for one robot). ``work`` has at least
-    ``row_work_size`` doubles. Returns -1, or 0 if a value is NaN."""
+    ``pack``'s doubles for it. Returns -1, or 0 if a value is NaN."""
     n_in, S, D = ints[N_IN], ints[N_SAMPLES], ints[COVER_DEPTH]
     row_input, row_shape = _at(ints, FIELD.row_input), _at(ints, FIELD.row_shape)
     row_params, atom_row = _at(ints, FIELD.row_params), _at(ints, FIELD.atom_row)

@@ -302,16 +302,12 @@ def tables(plan: Plan, defuzz: str) -> Tables:
                 kind = ROWS if bands is None else BANDS
             no_fire.append(float(out.no_fire))
         if bands is not None:
-            index = {(u,): u for u in range(n_units)}
-            for k, s in enumerate(bands.pairs):
-                index[s] = n_units + k
-                left.append(index[s[:-1]])
-                right.append(s[-1])
-            nb = len(bands.subset)
-            subset.extend(int(v) for v in bands.subset)
-            h0.extend(float(v) for v in bands.h0[:, 0])
-            band_width.extend(float(v) for v in bands.width[:, 0])
-            coef.extend(bands.coef.reshape(2, 3, nb).transpose(2, 0, 1).tolist())
+            left.extend(bands.pair_left)
+            right.extend(bands.pair_right)
+            subset.extend(bands.subset)
+            h0.extend(bands.h0)
+            band_width.extend(bands.width)
+            coef.extend(bands.coef)
         center.append(0.0 if bands is None else float(bands.center))
         pairs_at.append(len(left))
         bands_at.append(len(subset))
