@@ -201,28 +201,27 @@ class _Builder:
         return self.atom_ids[atom]
 
     def tree(self, a):
-        """An antecedent as ("atom", id) or (op, [children]) with nested same-op nodes merged."""
+        """An antecedent as hashable data: an atom id, or (op, children sorted by ``_key``) with
+        nested same-op nodes merged."""
         if isinstance(a, Is):
-            return ("atom", self.atom(a))
+            return self.atom(a)
         if isinstance(a, Not):
             inner = self.tree(a.item)
-            if inner[0] == "atom" and not self.atoms[inner[1]].negated:
+            if isinstance(inner, int) and not self.atoms[inner].negated:
                 # not (x is [hedges] t) is x is not [hedges] t: 1 - mu^p, one atom. Not twice
                 # stays 1 - (1 - mu^p), as the toolbox rounds it (0 where mu^p < 1e-16)
-                atom = self.atoms[inner[1]]
-                return ("atom", self.intern(Atom(atom.row, atom.power, not atom.negated)))
-            return ("not", [inner])
+                atom = self.atoms[inner]
+                return self.intern(Atom(atom.row, atom.power, not atom.negated))
+            return ("not", (inner,))
         op = "and" if isinstance(a, And) else "or"
         children = []
         for item in a.items:
             child = self.tree(item)
-            if child[0] == op:
+            if isinstance(child, tuple) and child[0] == op:
                 children.extend(child[1])  # and/or are associative: flatten
             else:
                 children.append(child)
-        if len(children) == 1:
-            return children[0]
-        return (op, children)
+        return children[0] if len(children) == 1 else (op, tuple(sorted(children, key=_key)))
 
 
 def _pairs(kids: list) -> set:
@@ -308,16 +307,6 @@ def _key(item):
     if isinstance(item, int):
         return (0, item, ())
     return (1, item[0], tuple(_key(k) for k in item[1]))
-
-
-def _canonical(t):
-    """A lowered tree as hashable data: an atom id, or (op, sorted children)."""
-    if t[0] == "atom":
-        return t[1]
-    kids = [_canonical(c) for c in t[1]]
-    if t[0] == "not":
-        return ("not", tuple(kids))
-    return (t[0], tuple(sorted(kids, key=_key)))
 
 
 def _conjunction(tree) -> tuple:
@@ -461,7 +450,7 @@ def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES, merge_rules: 
             cons.append((out_index[c.variable], t))
         consequents.append(tuple(cons))
 
-    trees = [_canonical(b.tree(r.antecedent)) for r in rule_models]
+    trees = [b.tree(r.antecedent) for r in rule_models]
     n_atoms = len(b.atoms)
     weights = [float(r.weight) for r in rule_models]
     mamdani = rulebook.system == "mamdani"
