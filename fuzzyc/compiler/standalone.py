@@ -101,7 +101,7 @@ def _helpers(tables) -> list[str]:
     helpers.append("FUNCTIONS = {" + "".join(f"{t!r}: {mfn.FUNCTIONS[t].__name__}, " for t in used) + "}")
     name = lowered.DEFUZZIFIERS[int(tables.codes[5])]
     grid = np.any(tables.output_kind == lowered.GRID)
-    fn = dz.MATLAB_DEFUZZIFIERS.get(name) if grid and name != "centroid" else None  # it sums the centroid itself
+    fn = dz.MATLAB_DEFUZZIFIERS.get(name) if grid else None  # none for the centroid: the interpreter sums it
     if fn is not None:
         helpers.extend(inspect.getsource(f) for f in ((dz._max_set,) if fn in (dz.mom, dz.som, dz.lom) else ()) + (fn,))
     helpers.append("MATLAB_DEFUZZIFIERS = {" + (f"{name!r}: {fn.__name__}, " if fn else "") + "}")
