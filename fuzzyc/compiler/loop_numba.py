@@ -357,6 +357,9 @@ def evaluate(X, OUT, ints, floats, scratch):
                             level += level_const[u]
                             num[r] += strength[u, r] * level
                             den[r] += strength[u, r]
+                    for r in range(n):
+                        value = num[r] if defuzz == WTSUM else num[r] / den[r]
+                        OUT[o, start + r] = value if den[r] != 0.0 else no_fire[o]
                 else:  # exact mode's closed form (``lowered``): num [moment about the centre], den [area]
                     # unit strengths, then the subsets' minimums, then the clipped band polynomials summed
                     n_units, p0 = output_units[o + 1] - u0, output_pairs[o]
@@ -375,14 +378,8 @@ def evaluate(X, OUT, ints, floats, scratch):
                             v = min(max(sub[k, r] - h0, 0.0), width)
                             num[r] += v * (m0 + v * (m1 + v * m2))
                             den[r] += v * (a0 + v * (a1 + v * a2))
-                for r in range(n):
-                    if kind == SUGENO:
-                        fired = den[r] != 0.0
-                        value = num[r] if defuzz == WTSUM else num[r] / den[r]
-                    else:
-                        fired = den[r] > 0.0
-                        value = num[r] / den[r] + band_center[o]
-                    OUT[o, start + r] = value if fired else no_fire[o]
+                    for r in range(n):
+                        OUT[o, start + r] = num[r] / den[r] + band_center[o] if den[r] > 0.0 else no_fire[o]
                 continue
             centroid = defuzz == 0
             if centroid:
