@@ -185,8 +185,7 @@ def _set_at(S, t: ExactTables):
 
 
 def evaluate(tables: dict, o: int, S, out):
-    """Output ``o``'s values into ``out`` [B] from its unit strengths S [n_units, B] (``tables``:
-    what ``tables(plan)`` returns)."""
+    """Output ``o``'s values into ``out`` [B] from its unit strengths S [n_units, B] (``tables(plan)``)."""
     S, t = S.T, tables[o]
     if t.segments is None:
         a, h, f = adaptive(S, t)
