@@ -340,14 +340,14 @@ def evaluate(X, OUT, ints, floats, scratch):
                         strength[dst, r] = max(strength[prev, r], wt * W[src, r])
         for o in range(n_out):
             kind, u0 = output_kind[o], output_units[o]
+            for r in range(n):
+                num[r] = 0.0
+                den[r] = 0.0
             if kind == CONSTANT:
                 for r in range(n):
                     OUT[o, start + r] = no_fire[o]
                 continue
             if kind == BANDS or kind == SUGENO:
-                for r in range(n):
-                    num[r] = 0.0
-                    den[r] = 0.0
                 if kind == SUGENO:  # num = sum strength * (coef @ x + const), den = sum strength
                     for u in range(u0, output_units[o + 1]):
                         for r in range(n):
@@ -382,51 +382,45 @@ def evaluate(X, OUT, ints, floats, scratch):
                         OUT[o, start + r] = num[r] / den[r] + band_center[o] if den[r] > 0.0 else no_fire[o]
                 continue
             centroid = defuzz == 0
-            if centroid:
-                for r in range(n):
-                    num[r] = 0.0
-                    den[r] = 0.0
             if centroid and D == 2 and agg_kind == 0 and not impl_prod:
                 _centroid_min_max(strength, cover_unit, cover_mu, grid, o, num, den, n)
-                for r in range(n):
-                    OUT[o, start + r] = num[r] / den[r] if den[r] > 0.0 else no_fire[o]
-                continue
-            for i in range(S):
-                yi = grid[o, i]
-                # each sample's aggregate in a register over its cover (one or two units in a
-                # table of triangles): accumulating into memory would be a masked store per lane
-                if D == 1:
-                    u0, m0 = cover_unit[o, i, 0], cover_mu[o, i, 0]
-                    for r in range(n):
-                        agg[i, r] = strength[u0, r] * m0 if impl_prod else min(strength[u0, r], m0)
-                elif D == 2:
-                    u0, m0, u1, m1 = cover_unit[o, i, 0], cover_mu[o, i, 0], cover_unit[o, i, 1], cover_mu[o, i, 1]
-                    for r in range(n):
-                        a = strength[u0, r] * m0 if impl_prod else min(strength[u0, r], m0)
-                        b = strength[u1, r] * m1 if impl_prod else min(strength[u1, r], m1)
-                        if agg_kind == 0:
-                            agg[i, r] = max(a, b)
-                        elif agg_kind == 1:
-                            agg[i, r] = a + b
-                        else:
-                            agg[i, r] = (a + b) - a * b
-                else:
-                    for r in range(n):
-                        t = 0.0
-                        for d in range(D):
-                            u, mud = cover_unit[o, i, d], cover_mu[o, i, d]
-                            v = strength[u, r] * mud if impl_prod else min(strength[u, r], mud)
+            else:
+                for i in range(S):
+                    yi = grid[o, i]
+                    # each sample's aggregate in a register over its cover (one or two units in a
+                    # table of triangles): accumulating into memory would be a masked store per lane
+                    if D == 1:
+                        u0, m0 = cover_unit[o, i, 0], cover_mu[o, i, 0]
+                        for r in range(n):
+                            agg[i, r] = strength[u0, r] * m0 if impl_prod else min(strength[u0, r], m0)
+                    elif D == 2:
+                        u0, m0, u1, m1 = cover_unit[o, i, 0], cover_mu[o, i, 0], cover_unit[o, i, 1], cover_mu[o, i, 1]
+                        for r in range(n):
+                            a = strength[u0, r] * m0 if impl_prod else min(strength[u0, r], m0)
+                            b = strength[u1, r] * m1 if impl_prod else min(strength[u1, r], m1)
                             if agg_kind == 0:
-                                t = max(t, v)
+                                agg[i, r] = max(a, b)
                             elif agg_kind == 1:
-                                t = t + v
+                                agg[i, r] = a + b
                             else:
-                                t = (t + v) - t * v
-                        agg[i, r] = t
-                if centroid:
-                    for r in range(n):
-                        num[r] += yi * agg[i, r]
-                        den[r] += agg[i, r]
+                                agg[i, r] = (a + b) - a * b
+                    else:
+                        for r in range(n):
+                            t = 0.0
+                            for d in range(D):
+                                u, mud = cover_unit[o, i, d], cover_mu[o, i, d]
+                                v = strength[u, r] * mud if impl_prod else min(strength[u, r], mud)
+                                if agg_kind == 0:
+                                    t = max(t, v)
+                                elif agg_kind == 1:
+                                    t = t + v
+                                else:
+                                    t = (t + v) - t * v
+                            agg[i, r] = t
+                    if centroid:
+                        for r in range(n):
+                            num[r] += yi * agg[i, r]
+                            den[r] += agg[i, r]
             if centroid:
                 for r in range(n):
                     OUT[o, start + r] = num[r] / den[r] if den[r] > 0.0 else no_fire[o]
