@@ -1,5 +1,5 @@
 """Exact mode, general case: the aggregated set integrated row by row, vectorised over rows, written
-once over the array namespace ``xp`` (``ROWS`` here, ``interpret_torch.TorchRows`` for torch,
+once over the array namespace ``xp`` (``ROWS`` here, ``interpret_torch.TorchOps`` for torch,
 which keeps the gradients) with the set itself given as a function ``set_at(Y [B, n]) -> [B, n]``.
 
 Piecewise-linear terms with max or sum aggregation: the aggregated set is linear between its
@@ -184,9 +184,9 @@ def _set_at(S, t: ExactTables):
     return lambda Y: aggregate(ROWS, S, (mfn.evaluate(s, Y) for s in t.shapes), prod, t.aggregation)
 
 
-def evaluate(S, t: ExactTables, out):
-    """Output values into ``out`` [B] from unit strengths S [n_units, B]."""
-    S = S.T
+def evaluate(tables: dict, o: int, S, out):
+    """Output ``o``'s values into ``out`` [B] from its unit strengths S [n_units, B] (``tables(plan)``)."""
+    S, t = S.T, tables[o]
     if t.segments is None:
         a, h, f = adaptive(S, t)
         value, fired = mesh_max_set(S, t, a, h, f) if t.defuzzifier in MAX_SET else mesh_value(ROWS, a, h, f, t)
@@ -199,7 +199,7 @@ def evaluate(S, t: ExactTables, out):
 
 class NumpyRows(mfn.NumpyOps):
     """Row-wise operations on [B, K] arrays, for the code written once over ``xp``
-    (torch: ``interpret_torch.TorchRows``)."""
+    (torch: ``interpret_torch.TorchOps``)."""
 
     sqrt, isfinite = staticmethod(np.sqrt), staticmethod(np.isfinite)
     rowsum = staticmethod(lambda x: x.sum(axis=1))

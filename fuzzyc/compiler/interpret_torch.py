@@ -11,7 +11,7 @@ output sets (``cover_mu``, the bands) are recomputed here from the output terms 
 Vectorised as the numpy interpreter (``interpret_numpy``) is: membership rows one shape kind at a
 time (``membership_array`` on ``TorchOps``), the antecedent DAG one (level, op) run at a time, unit
 strengths by one padded reduce, the output set of all units on MATLAB's grid at once. Exact mode
-is ``exact_per_row``'s code on ``TorchRows``, numpy's adaptive mesh included. torch is imported
+is ``exact_per_row``'s code on ``TorchOps``, numpy's adaptive mesh included. torch is imported
 only here.
 """
 
@@ -26,9 +26,9 @@ from fuzzyc.compiler import exact_per_row, lowered
 from fuzzyc.compiler import membership_array as mfa
 from fuzzyc.compiler.defuzzify import MATLAB_DEFUZZIFIERS
 from fuzzyc.compiler.input_policy import InputPolicies
-from fuzzyc.compiler.interpret_numpy import check_names, run_expression
+from fuzzyc.compiler.interpret_numpy import _runs, check_names, expression_program, run_expression, unit_form
 from fuzzyc.compiler.kernel import KernelInput, KernelOutput
-from fuzzyc.compiler.lowered import DEFUZZIFIERS, EXPR_OPS, NODE_OPS, OUTPUT_KINDS, SHAPES
+from fuzzyc.compiler.lowered import DEFUZZIFIERS, NODE_OPS, OUTPUT_KINDS, SHAPES
 from fuzzyc.compiler.plan import Plan
 
 CHUNK = 4096
@@ -37,8 +37,10 @@ MEMBERSHIP_SHAPES = frozenset(mfa.FUNCTIONS)
 
 
 class TorchOps:
-    """The array operations the shapes of ``membership_array`` use, for torch tensors of one
-    dtype: Python numbers become tensors of that dtype, so float32 stays float32."""
+    """The array operations the shapes of ``membership_array`` use, and the row-wise ones on
+    [B, K] tensors that ``exact_per_row`` writes its code over (numpy: ``exact_per_row.NumpyRows``),
+    for torch tensors of one dtype: Python numbers become tensors of that dtype, so float32 stays
+    float32."""
 
     def __init__(self, dtype):
         self.dtype = dtype
@@ -83,12 +85,7 @@ class TorchOps:
             y = torch.where(inside, ys[i] + (ys[i + 1] - ys[i]) * t, y)
         return torch.where(x >= xs[-1], ys[-1] + 0 * x, y)
 
-
-class TorchRows(TorchOps):
-    """Row-wise operations on [B, K] tensors, for the code ``exact_per_row`` writes once over
-    ``xp`` (numpy: ``exact_per_row.NumpyRows``)."""
-
-    sqrt, isfinite = staticmethod(torch.sqrt), staticmethod(torch.isfinite)
+    isfinite = staticmethod(torch.isfinite)
     rowsum = staticmethod(lambda x: x.sum(dim=1))
     rowmax = staticmethod(lambda x: x.amax(dim=1, keepdim=True))
     rowmin = staticmethod(lambda x: x.amin(dim=1, keepdim=True))
@@ -111,7 +108,7 @@ class TorchRows(TorchOps):
         return torch.as_tensor(np.asarray(v, dtype=np.float64), dtype=self.dtype)
 
 
-_long = TorchRows.index
+_long = TorchOps.index
 
 
 def _by_shape(codes, keys):
@@ -136,7 +133,7 @@ class TorchKernel:
     def __init__(self, plan: Plan, defuzz: str = "matlab", dtype=None, requires_grad: bool = True):
         self.plan, self.defuzz, self.backend = plan, defuzz, "torch"
         self.dtype = dtype or torch.float64
-        self._ops = TorchRows(self.dtype)
+        self._ops = TorchOps(self.dtype)
         self.inputs = tuple(KernelInput(i.name, i.signal, i.range, i.policy) for i in plan.inputs)
         self.outputs = tuple(KernelOutput(o.name, o.range) for o in plan.outputs)
         self.source = None
@@ -157,13 +154,8 @@ class TorchKernel:
             return key
 
         row_keys = [leaf((plan.inputs[r.input].name, r.term), [float(v) for v in r.shape.params()]) for r in plan.rows]
-        term_keys = [None] * len(t.term_shape)
-        for out in plan.fuzzy_outputs:
-            first = int(t.output_terms[out.index])
-            for k, term in enumerate(out.terms):
-                term_keys[first + k] = (out.name, term.name)
-        for term in t.unit_term:
-            r = int(term)
+        term_keys = [(out.name, term.name) for out in plan.fuzzy_outputs for term in out.terms]  # ``term_*`` order
+        for r in t.unit_term:
             leaf(term_keys[r], [float(v) for v in t.term_params[r, : t.term_n_params[r]]])
         self._unit_keys = [term_keys[int(r)] for r in t.unit_term]
         # membership rows, one stacked call per shape kind, then atoms
@@ -175,32 +167,24 @@ class TorchKernel:
         self._power = self._ops.array(t.atom_power).reshape(-1, 1) if np.any(t.atom_power != 1.0) else None
         self._negated = torch.as_tensor(t.atom_negated != 0).reshape(-1, 1) if np.any(t.atom_negated) else None
         # antecedent nodes: runs of one (level, op), each one stacked operation
-        self._groups, k = [], 0
-        while k < M:
-            j = k
-            while j < M and t.node_level[j] == t.node_level[k] and t.node_op[j] == t.node_op[k]:
-                j += 1
+        self._groups = []
+        for k, j in _runs(M, lambda k, j: t.node_level[j] == t.node_level[k] and t.node_op[j] == t.node_op[k]):
             op = NODE_OPS[int(t.node_op[k])]
             self._groups.append((op, _long(t.node_a[k:j]), _long(t.node_b[k:j]) if op != "not" else None))
-            k = j
-        # unit strengths: members padded to the largest unit with the zero row after the work rows
-        U = self.n_units = len(t.unit_members) - 1
-        sizes = np.diff(t.unit_members)
-        unit = np.repeat(np.arange(U), sizes)
-        slot = np.arange(len(unit)) - np.repeat(t.unit_members[:-1], sizes)  # each member's place in its unit
-        index = np.full((int(sizes.max()) if U else 0, U), A + M, dtype=np.int64)
-        index[slot, unit] = t.member_root
-        scale, rules = np.zeros(index.shape + (1,)), np.zeros_like(index)
-        scale[slot, unit, 0], rules[slot, unit] = t.member_weight, t.member_rule
+        # unit strengths: members [slot, unit] padded to the largest unit with the zero row after the work rows
+        self.n_units = len(t.unit_members) - 1
+        (index,), scale = unit_form(t, [[(int(r),)] for r in t.member_root])
         self._member_index = _long(index)
-        self._member_scale = self._ops.array(scale) if np.any(t.member_weight != 1.0) else None
+        self._member_scale = None if scale is None else self._ops.array(scale)
         # rule weights as one leaf tensor where every member is one rule (merge_rules=False);
         # merged plans keep their weights as constants
         self.rule_weights = None
         if all(o.unit_rules is not None for o in plan.fuzzy_outputs):
             weights = [r.weight for r in plan.rules]
             self.rule_weights = torch.tensor(weights, dtype=self.dtype, requires_grad=requires_grad)
-            self._member_rule, self._member_real = _long(rules), self._ops.array(index != A + M)[:, :, None]
+            rules = np.zeros_like(index)  # padding reads rule 0, times the zero row's 0
+            rules.T[index.T != A + M] = t.member_rule  # members in unit order, as the mask reads them
+            self._member_rule = _long(rules)
         self._exact_tables = exact_per_row.tables(plan) if defuzz == "exact" else {}
         self._units = [slice(int(a), int(b)) for a, b in zip(t.output_units[:-1], t.output_units[1:])]
         self._steps = [self._output(int(o)) for o in t.output_order]
@@ -215,12 +199,7 @@ class TorchKernel:
         keys = self._unit_keys[units]
         shapes = [SHAPES[int(t.term_shape[r])] for r in t.unit_term[units]]
         if kind == "expression":
-            first, last = int(t.output_exprs[o]), int(t.output_exprs[o + 1])
-            program = [
-                (EXPR_OPS[int(t.expr_op[k])], *(int(a) for a in t.expr_arg[k]), float(t.expr_value[k]))
-                for k in range(first, last)
-            ]
-            return self._expression, o, (first, program)
+            return self._expression, o, expression_program(t, o)
         if kind == "sugeno":
             return self._sugeno, o, (units, keys, [s == "linear" for s in shapes])
         data = (units, _by_shape(t.term_shape[t.unit_term[units]], keys), shapes, keys)
@@ -314,8 +293,8 @@ class TorchKernel:
         if not self.n_units:
             return W[:0]
         F = torch.cat([W, torch.zeros((1, B), dtype=self.dtype)], dim=0)[self._member_index]  # [slot, U, B]
-        if self.rule_weights is not None:  # each member's own rule's weight, 0 for padding
-            F = F * (self.rule_weights[self._member_rule][:, :, None] * self._member_real)
+        if self.rule_weights is not None:  # each member's own rule's weight (padding: 0 already)
+            F = F * self.rule_weights[self._member_rule][:, :, None]
         elif self._member_scale is not None:
             F = F * self._member_scale
         return F.sum(dim=0) if self.add else F.amax(dim=0)
@@ -342,15 +321,10 @@ class TorchKernel:
     def _aggregate(self, S, M):
         """S [B, U], M [B or 1, U, P] -> aggregated set [B, P]: max and sum by one reduce over
         the units (a fold costs 10-30 % more), probabilistic OR folded as numpy folds it."""
+        if self.aggregation == 2:
+            return exact_per_row.aggregate(self._ops, S, M.unbind(1), self.impl_prod, "probor")
         V = S[:, :, None] * M if self.impl_prod else torch.minimum(S[:, :, None], M)
-        if self.aggregation == 0:
-            return V.amax(dim=1)
-        if self.aggregation == 1:
-            return V.sum(dim=1)
-        acc = V[:, 0]  # probabilistic OR folded as ``exact_per_row.aggregate`` folds it, for the same reason
-        for u in range(1, V.shape[1]):
-            acc = acc + V[:, u] - acc * V[:, u]
-        return acc
+        return V.amax(dim=1) if self.aggregation == 0 else V.sum(dim=1)
 
     def _grid(self, o, data, X, S, OUT):
         units, groups, _, keys, grid, singletons = data
@@ -390,7 +364,7 @@ class TorchKernel:
         return value + torch.zeros(X.shape[1], dtype=self.dtype)
 
     def _exact(self, o, data, X, S, OUT):
-        """Exact mode through ``exact_per_row``'s code on ``TorchRows``: the closed forms between
+        """Exact mode through ``exact_per_row``'s code on ``TorchOps``: the closed forms between
         breakpoints of piecewise-linear sets, numpy's adaptive mesh for the others."""
         units, groups, shapes, keys = data
         S, t = S[units].T, self._exact_tables[o]  # [B, U]

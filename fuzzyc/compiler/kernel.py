@@ -48,12 +48,6 @@ class _Fused:
     clips: bool  # every policy is clip or matlab: the loop clips (and takes single rows) itself
 
 
-def _integrate(exact, o, S, out):
-    from fuzzyc.compiler import exact_per_row
-
-    exact_per_row.evaluate(S, exact[o], out)
-
-
 class Kernel:
     """``kernel(X)`` with X ``[B, n_inputs]`` in ``kernel.inputs`` order, or ``kernel(**arrays)``
     by input name; returns ``[B]`` for one output, ``[B, n_outputs]`` otherwise."""
@@ -69,7 +63,7 @@ class Kernel:
         if np.any(tables.output_kind == lowered.ROWS):
             from fuzzyc.compiler import exact_per_row
 
-            integrate = partial(_integrate, exact_per_row.tables(plan))
+            integrate = partial(exact_per_row.evaluate, exact_per_row.tables(plan))
         self._interpret = Interpreter(tables, self.policies, integrate)
         self._local = threading.local()  # per-thread buffers: kernels may be shared
         self._names = tuple(i.name for i in plan.inputs)
@@ -77,14 +71,13 @@ class Kernel:
         self.jit = loop is not None
         self._fused = None
         if loop is not None:
-            from fuzzyc.compiler.loop_numba import pack, row_work_size, scratch_size
+            from fuzzyc.compiler.loop_numba import pack
 
             # the tables packed with the clip bounds where the loop clips, else with none
             clips = all(i.policy in ("clip", "matlab") for i in plan.inputs)
             n, pol = self._n, self.policies
             lo, hi = (pol.clip_lo[:, 0], pol.clip_hi[:, 0]) if clips else (np.full(n, -np.inf), np.full(n, np.inf))
-            sizes = scratch_size(tables, n), row_work_size(tables, n)
-            self._fused = _Fused(*loop, *pack(tables, lo, hi), *sizes, clips)
+            self._fused = _Fused(*loop, *pack(tables, lo, hi), clips)
 
     @cached_property
     def source(self) -> str:

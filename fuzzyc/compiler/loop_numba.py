@@ -33,9 +33,10 @@ AND_PROD, OR_PROBOR, IMPL_PROD, AGG_KIND, COMBINE_ADD, DEFUZZ = range(6)
 WTSUM = DEFUZZIFIERS.index("wtsum")
 
 
-def pack(t, lo, hi) -> tuple[np.ndarray, np.ndarray]:
-    """The tables as (ints, floats) in the layout above; ``floats`` starts with the inputs'
-    clip bounds ``lo`` then ``hi`` (+-inf for none)."""
+def pack(t, lo, hi) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """The tables as (ints, floats) in the layout above, ``floats`` starting with the inputs'
+    clip bounds ``lo`` then ``hi`` (+-inf for none), and the doubles of scratch ``evaluate``
+    needs per thread and ``evaluate_row`` needs."""
     header = np.zeros(HEAD + 2 * len(t), dtype=np.int64)
     header[N_IN], header[N_SAMPLES], header[COVER_DEPTH] = len(lo), t.grid.shape[1], t.cover_unit.shape[2]
     parts = {"i": [header], "f": [np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)]}
@@ -46,23 +47,11 @@ def pack(t, lo, hi) -> tuple[np.ndarray, np.ndarray]:
         at[a.dtype.kind] += len(a)
         header[HEAD + 2 * k + 1] = at[a.dtype.kind]
         parts[a.dtype.kind].append(a)
-    return np.concatenate(parts["i"]), np.concatenate(parts["f"])
-
-
-def _rows(t, n_inputs: int) -> int:
-    """Values per row of work: inputs, memberships, atoms and nodes, unit strengths, samples, subsets."""
-    U = len(t.unit_members) - 1
-    return n_inputs + len(t.row_input) + len(t.atom_row) + len(t.node_op) + U + t.grid.shape[1] + U + len(t.pair_left)
-
-
-def scratch_size(t, n_inputs: int) -> int:
-    """Doubles of per-thread scratch ``evaluate`` needs (the covers' padding, a spare, num, den, the samples)."""
-    return (_rows(t, n_inputs) + 4) * BLOCK + t.grid.shape[1]
-
-
-def row_work_size(t, n_inputs: int) -> int:
-    """Doubles of work space ``evaluate_row`` needs, with the covers' padding."""
-    return _rows(t, n_inputs) + 1
+    # values per row of work: inputs, memberships, atoms and nodes, unit strengths, samples, subsets
+    U, S = len(t.unit_members) - 1, t.grid.shape[1]
+    work = len(lo) + len(t.row_input) + len(t.atom_row) + len(t.node_op) + U + S + U + len(t.pair_left)
+    # a block of each, the covers' padding, a spare, num, den and the samples; one row, with the padding
+    return np.concatenate(parts["i"]), np.concatenate(parts["f"]), (work + 4) * BLOCK + S, work + 1
 
 
 @_jit
@@ -186,14 +175,8 @@ def membership(shape, p, o, x):
 
 @_jit
 def _defuzzify(kind, agg, grid, no_fire):
+    """MATLAB's defuzzifiers but the centroid (its sums run in the callers' loops over the samples)."""
     S = agg.shape[0]
-    if kind == 0:  # centroid
-        num = 0.0
-        den = 0.0
-        for i in range(S):
-            num += grid[i] * agg[i]
-            den += agg[i]
-        return num / den if den > 0.0 else no_fire
     if kind == 1:  # bisector: the first sample where the running area reaches half
         total = 0.0
         for i in range(S):
@@ -260,69 +243,10 @@ def _centroid_min_max(strength, cover_unit, cover_mu, grid, o, num, den, n):
 
 
 @_jit
-def _bands_block(
-    strength,
-    u0,
-    n_units,
-    sub,
-    p0,
-    p1,
-    pair_left,
-    pair_right,
-    b0,
-    b1,
-    band_subset,
-    band_h0,
-    band_width,
-    band_coef,
-    num,
-    den,
-    n,
-):
-    """Exact mode's closed form for one output over a block (``lowered``: unit strengths, then
-    the subsets' minimums, then the clipped band polynomials summed): num [moment about the
-    centre], den [area]; the output's pairs are ``p0:p1``, its bands ``b0:b1``."""
-    for k in range(n_units):
-        for r in range(n):
-            sub[k, r] = strength[u0 + k, r]
-    for p in range(p0, p1):
-        dst, a, b = n_units + p - p0, pair_left[p], pair_right[p]
-        for r in range(n):
-            sub[dst, r] = min(sub[a, r], sub[b, r])
-    for r in range(n):
-        num[r] = 0.0
-        den[r] = 0.0
-    for b in range(b0, b1):
-        k, h0, width = band_subset[b], band_h0[b], band_width[b]
-        m0, m1, m2 = band_coef[b, 0, 0], band_coef[b, 0, 1], band_coef[b, 0, 2]
-        a0, a1, a2 = band_coef[b, 1, 0], band_coef[b, 1, 1], band_coef[b, 1, 2]
-        for r in range(n):
-            v = min(max(sub[k, r] - h0, 0.0), width)
-            num[r] += v * (m0 + v * (m1 + v * m2))
-            den[r] += v * (a0 + v * (a1 + v * a2))
-
-
-@_jit
-def _sugeno_block(strength, u0, u1, x, coef, const, num, den, n):
-    """Sugeno over a block: num = sum strength * (coef @ x + const), den = sum strength."""
-    for r in range(n):
-        num[r] = 0.0
-        den[r] = 0.0
-    for u in range(u0, u1):
-        for r in range(n):
-            level = 0.0
-            for k in range(coef.shape[1]):
-                level += coef[u, k] * x[k, r]
-            level += const[u]
-            num[r] += strength[u, r] * level
-            den[r] += strength[u, r]
-
-
-@_jit
 def evaluate(X, OUT, ints, floats, scratch):
     """X [n_inputs, B] raw inputs, clipped here to the bounds at the head of ``floats`` (+-inf
     for none); OUT [n_outputs, B] written; ``ints``/``floats`` are ``pack``'s tables,
-    ``scratch`` at least ``scratch_size`` doubles. Returns -1, or the first row with a
+    ``scratch`` at least ``pack``'s doubles for it. Returns -1, or the first row with a
     NaN input (OUT is then incomplete: the caller raises)."""
     n_in, S, D = ints[N_IN], ints[N_SAMPLES], ints[COVER_DEPTH]
     row_input, row_shape = _table(ints, ints, FIELD.row_input), _table(ints, ints, FIELD.row_shape)
@@ -416,74 +340,87 @@ def evaluate(X, OUT, ints, floats, scratch):
                         strength[dst, r] = max(strength[prev, r], wt * W[src, r])
         for o in range(n_out):
             kind, u0 = output_kind[o], output_units[o]
+            for r in range(n):
+                num[r] = 0.0
+                den[r] = 0.0
             if kind == CONSTANT:
                 for r in range(n):
                     OUT[o, start + r] = no_fire[o]
                 continue
             if kind == BANDS or kind == SUGENO:
-                if kind == BANDS:
-                    _bands_block(
-                        strength, u0, output_units[o + 1] - u0, sub, output_pairs[o], output_pairs[o + 1], pair_left,
-                        pair_right, output_bands[o], output_bands[o + 1], band_subset, band_h0, band_width, band_coef,
-                        num, den, n,
-                    )  # fmt: skip
-                else:
-                    _sugeno_block(strength, u0, output_units[o + 1], x, level_coef, level_const, num, den, n)
-                for r in range(n):
-                    if kind == SUGENO:
-                        fired = den[r] != 0.0
+                if kind == SUGENO:  # num = sum strength * (coef @ x + const), den = sum strength
+                    for u in range(u0, output_units[o + 1]):
+                        for r in range(n):
+                            level = 0.0
+                            for k in range(n_in):
+                                level += level_coef[u, k] * x[k, r]
+                            level += level_const[u]
+                            num[r] += strength[u, r] * level
+                            den[r] += strength[u, r]
+                    for r in range(n):
                         value = num[r] if defuzz == WTSUM else num[r] / den[r]
-                    else:
-                        fired = den[r] > 0.0
-                        value = num[r] / den[r] + band_center[o]
-                    OUT[o, start + r] = value if fired else no_fire[o]
+                        OUT[o, start + r] = value if den[r] != 0.0 else no_fire[o]
+                else:  # exact mode's closed form (``lowered``): num [moment about the centre], den [area]
+                    # unit strengths, then the subsets' minimums, then the clipped band polynomials summed
+                    n_units, p0 = output_units[o + 1] - u0, output_pairs[o]
+                    for k in range(n_units):
+                        for r in range(n):
+                            sub[k, r] = strength[u0 + k, r]
+                    for p in range(p0, output_pairs[o + 1]):
+                        dst, left, right = n_units + p - p0, pair_left[p], pair_right[p]
+                        for r in range(n):
+                            sub[dst, r] = min(sub[left, r], sub[right, r])
+                    for band in range(output_bands[o], output_bands[o + 1]):
+                        k, h0, width = band_subset[band], band_h0[band], band_width[band]
+                        m0, m1, m2 = band_coef[band, 0, 0], band_coef[band, 0, 1], band_coef[band, 0, 2]
+                        a0, a1, a2 = band_coef[band, 1, 0], band_coef[band, 1, 1], band_coef[band, 1, 2]
+                        for r in range(n):
+                            v = min(max(sub[k, r] - h0, 0.0), width)
+                            num[r] += v * (m0 + v * (m1 + v * m2))
+                            den[r] += v * (a0 + v * (a1 + v * a2))
+                    for r in range(n):
+                        OUT[o, start + r] = num[r] / den[r] + band_center[o] if den[r] > 0.0 else no_fire[o]
                 continue
             centroid = defuzz == 0
-            if centroid:
-                for r in range(n):
-                    num[r] = 0.0
-                    den[r] = 0.0
             if centroid and D == 2 and agg_kind == 0 and not impl_prod:
                 _centroid_min_max(strength, cover_unit, cover_mu, grid, o, num, den, n)
-                for r in range(n):
-                    OUT[o, start + r] = num[r] / den[r] if den[r] > 0.0 else no_fire[o]
-                continue
-            for i in range(S):
-                yi = grid[o, i]
-                # each sample's aggregate in a register over its cover (one or two units in a
-                # table of triangles): accumulating into memory would be a masked store per lane
-                if D == 1:
-                    u0, m0 = cover_unit[o, i, 0], cover_mu[o, i, 0]
-                    for r in range(n):
-                        agg[i, r] = strength[u0, r] * m0 if impl_prod else min(strength[u0, r], m0)
-                elif D == 2:
-                    u0, m0, u1, m1 = cover_unit[o, i, 0], cover_mu[o, i, 0], cover_unit[o, i, 1], cover_mu[o, i, 1]
-                    for r in range(n):
-                        a = strength[u0, r] * m0 if impl_prod else min(strength[u0, r], m0)
-                        b = strength[u1, r] * m1 if impl_prod else min(strength[u1, r], m1)
-                        if agg_kind == 0:
-                            agg[i, r] = max(a, b)
-                        elif agg_kind == 1:
-                            agg[i, r] = a + b
-                        else:
-                            agg[i, r] = (a + b) - a * b
-                else:
-                    for r in range(n):
-                        t = 0.0
-                        for d in range(D):
-                            u, mud = cover_unit[o, i, d], cover_mu[o, i, d]
-                            v = strength[u, r] * mud if impl_prod else min(strength[u, r], mud)
+            else:
+                for i in range(S):
+                    yi = grid[o, i]
+                    # each sample's aggregate in a register over its cover (one or two units in a
+                    # table of triangles): accumulating into memory would be a masked store per lane
+                    if D == 1:
+                        u0, m0 = cover_unit[o, i, 0], cover_mu[o, i, 0]
+                        for r in range(n):
+                            agg[i, r] = strength[u0, r] * m0 if impl_prod else min(strength[u0, r], m0)
+                    elif D == 2:
+                        u0, m0, u1, m1 = cover_unit[o, i, 0], cover_mu[o, i, 0], cover_unit[o, i, 1], cover_mu[o, i, 1]
+                        for r in range(n):
+                            a = strength[u0, r] * m0 if impl_prod else min(strength[u0, r], m0)
+                            b = strength[u1, r] * m1 if impl_prod else min(strength[u1, r], m1)
                             if agg_kind == 0:
-                                t = max(t, v)
+                                agg[i, r] = max(a, b)
                             elif agg_kind == 1:
-                                t = t + v
+                                agg[i, r] = a + b
                             else:
-                                t = (t + v) - t * v
-                        agg[i, r] = t
-                if centroid:
-                    for r in range(n):
-                        num[r] += yi * agg[i, r]
-                        den[r] += agg[i, r]
+                                agg[i, r] = (a + b) - a * b
+                    else:
+                        for r in range(n):
+                            t = 0.0
+                            for d in range(D):
+                                u, mud = cover_unit[o, i, d], cover_mu[o, i, d]
+                                v = strength[u, r] * mud if impl_prod else min(strength[u, r], mud)
+                                if agg_kind == 0:
+                                    t = max(t, v)
+                                elif agg_kind == 1:
+                                    t = t + v
+                                else:
+                                    t = (t + v) - t * v
+                            agg[i, r] = t
+                    if centroid:
+                        for r in range(n):
+                            num[r] += yi * agg[i, r]
+                            den[r] += agg[i, r]
             if centroid:
                 for r in range(n):
                     OUT[o, start + r] = num[r] / den[r] if den[r] > 0.0 else no_fire[o]
@@ -500,7 +437,7 @@ def evaluate_row(values, ints, floats, work, out):
     """One row, the values a tuple of floats, into ``out`` [n_outputs]: the arithmetic of
     ``evaluate`` for one row, every table read at its offset (no slices, so no array objects:
     the simulator calls this once per step for one robot). ``work`` has at least
-    ``row_work_size`` doubles. Returns -1, or 0 if a value is NaN."""
+    ``pack``'s doubles for it. Returns -1, or 0 if a value is NaN."""
     n_in, S, D = ints[N_IN], ints[N_SAMPLES], ints[COVER_DEPTH]
     row_input, row_shape = _at(ints, FIELD.row_input), _at(ints, FIELD.row_shape)
     row_params, atom_row = _at(ints, FIELD.row_params), _at(ints, FIELD.atom_row)
