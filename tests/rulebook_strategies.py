@@ -13,11 +13,13 @@ import functools
 import os
 import zlib
 
+import numpy as np
 from hypothesis import HealthCheck, Phase, given, seed, settings
 from hypothesis import strategies as st
 from stable_draws import code_constants_ignored
 
 import fuzzyc
+from fuzzyc import expression as ex
 from fuzzyc.checker import check
 from fuzzyc.membership import (
     Bell,
@@ -35,7 +37,7 @@ from fuzzyc.membership import (
     Triangle,
     ZShape,
 )
-from fuzzyc.model import FuzzyOutput, Input, Operators, Rulebook, Term
+from fuzzyc.model import ExpressionOutput, FuzzyOutput, Input, Operators, Rulebook, Term
 from fuzzyc.rules import And, Consequent, Is, Not, Or, Rule
 
 SAMPLE_SIZE = int(os.environ.get("FUZZYC_GENERATED_RULEBOOKS", "16"))
@@ -198,6 +200,39 @@ def _drawn_together(smooth_out: bool, k: int) -> list[Rulebook]:
     with code_constants_ignored():
         draw()
     return drawn
+
+
+def expression(rng: np.random.Generator, names, depth: int = 0):
+    """A random expression over ``names``: every operator and function, numbers that take numpy's
+    fast paths for a power (2, 0.5, -1) and others, up to four levels deep."""
+    kind = rng.integers(0, 3 if depth >= 3 else 10)
+    if kind == 0:
+        return ex.Number(value=float(rng.choice([0.0, 0.5, 1.0, 2.0, -1.0, 3.0, round(rng.uniform(-5, 5), 3)])))
+    if kind <= 2:
+        return ex.Name(name=str(rng.choice(names)))
+    if kind == 3:
+        return ex.Negate(operand=expression(rng, names, depth + 1))
+    if kind <= 6:
+        op = str(rng.choice(["+", "-", "*", "/", "^"]))
+        right = expression(rng, names, depth + 1)
+        if op == "^" and rng.random() < 0.7:  # mostly a constant power, as rulebooks write them
+            right = ex.Number(value=float(rng.choice([2.0, 0.5, -1.0, 3.0, 1.5, 0.0, 1.0])))
+        return ex.Binary(op=op, left=expression(rng, names, depth + 1), right=right)
+    function = str(rng.choice(sorted(ex.FUNCTIONS)))
+    n = {"min": rng.integers(2, 4), "max": rng.integers(2, 4), "clip": 3}.get(function, 1)
+    return ex.Call(function=function, args=tuple(expression(rng, names, depth + 1) for _ in range(n)))
+
+
+def with_expression_outputs(rulebook: Rulebook, seed: int) -> Rulebook:
+    """The rulebook and two expression outputs: ``e0`` over the inputs and the fuzzy outputs, and
+    ``e1`` over those and ``e0``, listed first (so computed out of the listed order)."""
+    rng = np.random.default_rng(seed)
+    names = [v.name for v in rulebook.inputs] + [o.name for o in rulebook.outputs]
+    e0 = ExpressionOutput(name="e0", expression=expression(rng, names))
+    e1 = ExpressionOutput(
+        name="e1", expression=ex.Binary(op="+", left=ex.Name(name="e0"), right=expression(rng, names))
+    )
+    return rulebook.model_copy(update={"outputs": (e1, *rulebook.outputs, e0)})
 
 
 def with_operators(rulebook: Rulebook, **operators) -> Rulebook:

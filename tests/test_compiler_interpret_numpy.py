@@ -47,7 +47,7 @@ def test_tables_name_how_each_output_is_computed():
     )
     assert _kinds(bisector, "exact") == ["rows"]
     # the compiled loop takes grids, exact mode's closed form and Sugeno over shapes it has a
-    # scalar form of; not points, expression outputs or exact mode integrated row by row
+    # scalar form of, and expression outputs; not points or exact mode integrated row by row
     for rulebook, mode in (
         (paper_rulebook(), "matlab"),
         (paper_rulebook(), "exact"),

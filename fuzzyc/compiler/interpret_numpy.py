@@ -527,7 +527,7 @@ class Interpreter:
         self.integrate(o, strength[units], OUT[o])
 
     def _expression(self, o, data, X, OUT, strength, ws, kit):
-        OUT[o] = run_expression(data, X, OUT, NUMPY, float)
+        OUT[o] = run_expression(data, X, OUT, NUMPY, np.float64)  # numpy scalars: NaN, not complex
 
 
 def run_expression(data, X, OUT, xp, number):

@@ -1,8 +1,8 @@
 """The compiled loop (numba) over the lowered tables (``lowered.Tables``): ``evaluate`` for a
 batch, ``evaluate_row`` for one row. Importing this module imports numba. It computes the output
 kinds ``lowered.loop_covers`` names: the sampled grid (matlab mode), exact mode's closed form
-(unit strengths -> subset strengths -> clipped band polynomials -> moment / area), Sugeno and
-constant outputs.
+(unit strengths -> subset strengths -> clipped band polynomials -> moment / area), Sugeno,
+constant and expression outputs.
 
 The loop takes the tables as one int64 and one float64 array (``pack``): one argument costs
 about 0.15 us in numba's dispatcher, and the simulator calls the one-row function every step.
@@ -17,7 +17,7 @@ import math
 import numba
 import numpy as np
 
-from fuzzyc.compiler.lowered import BANDS, BLOCK, CONSTANT, DEFUZZIFIERS, SUGENO, Tables
+from fuzzyc.compiler.lowered import BANDS, BLOCK, CONSTANT, DEFUZZIFIERS, EXPR_OPS, EXPRESSION, SUGENO, Tables
 
 # error_model="numpy": a float division by zero gives inf/NaN as numpy does, never an exception
 # (the shapes branch on their parameters so that none happens in range anyway).
@@ -31,6 +31,8 @@ FIELD = Tables(*range(len(Tables._fields)))
 # ``Tables.codes``, in this order (``lowered.tables`` writes them)
 AND_PROD, OR_PROBOR, IMPL_PROD, AGG_KIND, COMBINE_ADD, DEFUZZ = range(6)
 WTSUM = DEFUZZIFIERS.index("wtsum")
+POWER, SQRT = EXPR_OPS.index("^"), EXPR_OPS.index("sqrt")
+SQUARE, RECIPROCAL = len(EXPR_OPS), len(EXPR_OPS) + 1  # numpy's array ** 2.0 and ** -1.0
 
 
 def pack(t, lo, hi) -> tuple[np.ndarray, np.ndarray, int, int]:
@@ -50,8 +52,10 @@ def pack(t, lo, hi) -> tuple[np.ndarray, np.ndarray, int, int]:
     # values per row of work: inputs, memberships, atoms and nodes, unit strengths, samples, subsets
     U, S = len(t.unit_members) - 1, t.grid.shape[1]
     work = len(lo) + len(t.row_input) + len(t.atom_row) + len(t.node_op) + U + S + U + len(t.pair_left)
-    # a block of each, the covers' padding, a spare, num, den and the samples; one row, with the padding
-    return np.concatenate(parts["i"]), np.concatenate(parts["f"]), (work + 4) * BLOCK + S, work + 1
+    K = int(np.diff(t.output_exprs).max(initial=0))  # the longest expression's instructions
+    # a block of each, the covers' padding, a spare, num, den, the samples and the expression
+    # values; one row, with the padding
+    return np.concatenate(parts["i"]), np.concatenate(parts["f"]), (work + 4 + K) * BLOCK + S, work + 1 + K
 
 
 @_jit
@@ -243,6 +247,76 @@ def _centroid_min_max(strength, cover_unit, cover_mu, grid, o, num, den, n):
 
 
 @_jit
+def _expression_op(op, a, b, c):
+    """One instruction past ``output`` (an ``EXPR_OPS`` index, or ``SQUARE``/``RECIPROCAL``) on
+    floats, as numpy computes it on arrays: a NaN wins ``min``, ``max`` and ``clip``, and of two
+    equal values the second is returned (np.minimum's signed zeros)."""
+    if op == 3:
+        return -a
+    if op == 4:
+        return a + b
+    if op == 5:
+        return a - b
+    if op == 6:
+        return a * b
+    if op == 7:
+        return a / b
+    if op == POWER:
+        return a**b
+    if op == 9:
+        return abs(a)
+    if op == SQRT:
+        return math.sqrt(a)
+    if op == 11:
+        return math.exp(a)
+    if op == 12:
+        return math.log(a)
+    if op == 13:
+        return math.tanh(a)
+    if op == SQUARE:
+        return a * a
+    if op == RECIPROCAL:
+        return 1.0 / a
+    if op == 14:
+        return a if a < b or a != a else b
+    if op == 15 or op == 16:  # clip: max, then min
+        a = a if a > b or a != a else b
+    return a if op == 15 or a < c or a != a else c
+
+
+@_jit
+def _expression(ints, floats, o, xs, x0, x_step, outs, o0, o_step, work, w0, w_step, n):
+    """Output ``o``'s expression instructions (``lowered``'s ``expr_*``) over ``n`` rows into
+    ``outs[o0 + o * o_step + r]``: ``interpret_numpy.run_expression``'s operations in its order,
+    for the block and the row function alike. Input ``k`` of row ``r`` is
+    ``xs[x0 + k * x_step + r]``, output ``j``'s ``outs[o0 + j * o_step + r]``; instruction ``i``'s
+    value goes to ``work[w0 + (i - first) * w_step + r]``."""
+    op_at, arg_at, value_at = _at(ints, FIELD.expr_op), _at(ints, FIELD.expr_arg), _at(ints, FIELD.expr_value)
+    first, last = ints[_at(ints, FIELD.output_exprs) + o], ints[_at(ints, FIELD.output_exprs) + o + 1]
+    dst = w0
+    for i in range(first, last):
+        op, ia, ib, ic = ints[op_at + i], ints[arg_at + 3 * i], ints[arg_at + 3 * i + 1], ints[arg_at + 3 * i + 2]
+        dst = w0 + (i - first) * w_step
+        # an unused operand (-1) reads the first value: a valid index, never used
+        a, b, c = w0 + max(ia - first, 0) * w_step, w0 + max(ib - first, 0) * w_step, w0 + max(ic - first, 0) * w_step
+        if op == POWER and ints[op_at + ib] == 0:  # numpy's fast paths for an array to a constant power
+            e = floats[value_at + ib]
+            op = SQUARE if e == 2.0 else (SQRT if e == 0.5 else (RECIPROCAL if e == -1.0 else op))
+        for r in range(n):
+            if op == 0:
+                v = floats[value_at + i]
+            elif op == 1:
+                v = xs[x0 + ia * x_step + r]
+            elif op == 2:
+                v = outs[o0 + ia * o_step + r]
+            else:
+                v = _expression_op(op, work[a + r], work[b + r], work[c + r])
+            work[dst + r] = v
+    for r in range(n):
+        outs[o0 + o * o_step + r] = work[dst + r]
+
+
+@_jit
 def evaluate(X, OUT, ints, floats, scratch):
     """X [n_inputs, B] raw inputs, clipped here to the bounds at the head of ``floats`` (+-inf
     for none); OUT [n_outputs, B] written; ``ints``/``floats`` are ``pack``'s tables,
@@ -253,7 +327,7 @@ def evaluate(X, OUT, ints, floats, scratch):
     atom_row, atom_negated = _table(ints, ints, FIELD.atom_row), _table(ints, ints, FIELD.atom_negated)
     node_op, node_a = _table(ints, ints, FIELD.node_op), _table(ints, ints, FIELD.node_a)
     node_b, codes = _table(ints, ints, FIELD.node_b), _table(ints, ints, FIELD.codes)
-    unit_members = _table(ints, ints, FIELD.unit_members)
+    unit_members, output_order = _table(ints, ints, FIELD.unit_members), _table(ints, ints, FIELD.output_order)
     output_units, output_kind = _table(ints, ints, FIELD.output_units), _table(ints, ints, FIELD.output_kind)
     output_pairs, output_bands = _table(ints, ints, FIELD.output_pairs), _table(ints, ints, FIELD.output_bands)
     pair_left, pair_right = _table(ints, ints, FIELD.pair_left), _table(ints, ints, FIELD.pair_right)
@@ -282,6 +356,7 @@ def evaluate(X, OUT, ints, floats, scratch):
     sub, at = _block_rows(scratch, at, U + P)  # exact mode's subset strengths
     num, den = scratch[at : at + BLOCK], scratch[at + BLOCK : at + 2 * BLOCK]
     one = scratch[at + 2 * BLOCK : at + 2 * BLOCK + S]
+    values, outs = at + 2 * BLOCK + S, OUT.reshape(OUT.size)  # the expression values; OUT flat
     and_prod, or_probor, impl_prod = codes[AND_PROD], codes[OR_PROBOR], codes[IMPL_PROD]
     agg_kind, combine_add, defuzz = codes[AGG_KIND], codes[COMBINE_ADD], codes[DEFUZZ]
     for start in range(0, B, BLOCK):
@@ -338,7 +413,7 @@ def evaluate(X, OUT, ints, floats, scratch):
                 else:
                     for r in range(n):
                         strength[dst, r] = max(strength[prev, r], wt * W[src, r])
-        for o in range(n_out):
+        for o in output_order:
             kind, u0 = output_kind[o], output_units[o]
             for r in range(n):
                 num[r] = 0.0
@@ -346,6 +421,9 @@ def evaluate(X, OUT, ints, floats, scratch):
             if kind == CONSTANT:
                 for r in range(n):
                     OUT[o, start + r] = no_fire[o]
+                continue
+            if kind == EXPRESSION:  # x is the head of scratch
+                _expression(ints, floats, o, scratch, 0, BLOCK, outs, start, B, scratch, values, BLOCK, n)
                 continue
             if kind == BANDS or kind == SUGENO:
                 if kind == SUGENO:  # num = sum strength * (coef @ x + const), den = sum strength
@@ -453,6 +531,7 @@ def evaluate_row(values, ints, floats, work, out):
     band_center, cover_unit = _at(ints, FIELD.band_center), _at(ints, FIELD.cover_unit)
     cover_mu, grid, level_coef = _at(ints, FIELD.cover_mu), _at(ints, FIELD.grid), _at(ints, FIELD.unit_level_coef)
     level_const, no_fire_at = _at(ints, FIELD.unit_level_const), _at(ints, FIELD.no_fire)
+    output_order = _at(ints, FIELD.output_order)
     R, A, M = _size(ints, FIELD.row_input), _size(ints, FIELD.atom_row), _size(ints, FIELD.node_op)
     U, n_out = _size(ints, FIELD.unit_members) - 1, _size(ints, FIELD.output_kind)
     and_prod, or_probor, impl_prod = ints[codes + AND_PROD], ints[codes + OR_PROBOR], ints[codes + IMPL_PROD]
@@ -498,13 +577,17 @@ def evaluate_row(values, ints, floats, work, out):
                 s = max(s, v)
         work[strength + u] = s
     work[strength + U] = 0.0
-    for o in range(n_out):
+    for oi in range(n_out):
+        o = ints[output_order + oi]
         kind, u0, u1 = ints[output_kind + o], ints[output_units + o], ints[output_units + o + 1]
         no_fire = floats[no_fire_at + o]
         num = 0.0
         den = 0.0
         if kind == CONSTANT:
             out[o] = no_fire
+            continue
+        if kind == EXPRESSION:
+            _expression(ints, floats, o, work, xs, 1, out, 0, 1, work, sub + U + _size(ints, FIELD.pair_left), 1, 1)
             continue
         if kind == SUGENO:
             for u in range(u0, u1):

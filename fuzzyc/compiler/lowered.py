@@ -393,16 +393,16 @@ def tables(plan: Plan, defuzz: str) -> Tables:
     )
 
 
-LOOP_KINDS = frozenset((CONSTANT, GRID, SUGENO, BANDS))
-"""The output kinds the compiled loop computes: all but expression outputs and exact mode's
-integration row by row (``rows``)."""
+LOOP_KINDS = frozenset((CONSTANT, GRID, SUGENO, BANDS, EXPRESSION))
+"""The output kinds the compiled loop computes: all but exact mode's integration row by row
+(``rows``)."""
 
 
 def loop_covers(t: Tables) -> bool:
     """Whether the compiled loop takes these tables: every output on the sampled grid (matlab
-    mode, with a Mamdani defuzzifier), in exact mode's closed form, Sugeno or constant (no
-    expression output, no exact mode integrated row by row), and every row a shape with a
-    scalar form in the loop."""
+    mode, with a Mamdani defuzzifier), in exact mode's closed form, Sugeno, constant or an
+    expression (no exact mode integrated row by row), and every row a shape with a scalar form
+    in the loop."""
     kinds = {int(k) for k in t.output_kind}
     return (
         bool(kinds)
