@@ -247,41 +247,62 @@ def _centroid_min_max(strength, cover_unit, cover_mu, grid, o, num, den, n):
 
 
 @_jit
-def _expression_op(op, a, b, c):
-    """One instruction past ``output`` (an ``EXPR_OPS`` index, or ``SQUARE``/``RECIPROCAL``) on
-    floats, as numpy computes it on arrays: a NaN wins ``min``, ``max`` and ``clip``, and of two
-    equal values the second is returned (np.minimum's signed zeros)."""
+def _expression_op(op, work, dst, a, b, c, n):
+    """work[dst:dst + n] <- one instruction past ``output`` (an ``EXPR_OPS`` index, or
+    ``SQUARE``/``RECIPROCAL``) of the n values from ``a``, ``b`` and ``c``, as numpy computes it on
+    arrays: a NaN wins ``min``, ``max`` and ``clip``, and of two equal values the second is
+    returned (np.minimum's signed zeros). One loop per operation over slices: a branch per row, or
+    an index numba must check for wrapping, costs more than the arithmetic (and blocks SIMD)."""
+    d, x, y, z = work[dst : dst + n], work[a : a + n], work[b : b + n], work[c : c + n]
     if op == 3:
-        return -a
-    if op == 4:
-        return a + b
-    if op == 5:
-        return a - b
-    if op == 6:
-        return a * b
-    if op == 7:
-        return a / b
-    if op == POWER:
-        return a**b
-    if op == 9:
-        return abs(a)
-    if op == SQRT:
-        return math.sqrt(a)
-    if op == 11:
-        return math.exp(a)
-    if op == 12:
-        return math.log(a)
-    if op == 13:
-        return math.tanh(a)
-    if op == SQUARE:
-        return a * a
-    if op == RECIPROCAL:
-        return 1.0 / a
-    if op == 14:
-        return a if a < b or a != a else b
-    if op == 15 or op == 16:  # clip: max, then min
-        a = a if a > b or a != a else b
-    return a if op == 15 or a < c or a != a else c
+        for r in range(n):
+            d[r] = -x[r]
+    elif op == 4:
+        for r in range(n):
+            d[r] = x[r] + y[r]
+    elif op == 5:
+        for r in range(n):
+            d[r] = x[r] - y[r]
+    elif op == 6:
+        for r in range(n):
+            d[r] = x[r] * y[r]
+    elif op == 7:
+        for r in range(n):
+            d[r] = x[r] / y[r]
+    elif op == POWER:
+        for r in range(n):
+            d[r] = x[r] ** y[r]
+    elif op == 9:
+        for r in range(n):
+            d[r] = abs(x[r])
+    elif op == SQRT:
+        for r in range(n):
+            d[r] = math.sqrt(x[r])
+    elif op == 11:
+        for r in range(n):
+            d[r] = math.exp(x[r])
+    elif op == 12:
+        for r in range(n):
+            d[r] = math.log(x[r])
+    elif op == 13:
+        for r in range(n):
+            d[r] = math.tanh(x[r])
+    elif op == SQUARE:
+        for r in range(n):
+            d[r] = x[r] * x[r]
+    elif op == RECIPROCAL:
+        for r in range(n):
+            d[r] = 1.0 / x[r]
+    elif op == 14:
+        for r in range(n):
+            p, q = x[r], y[r]
+            d[r] = p if p < q or p != p else q
+    else:  # max, and clip: max, then min
+        for r in range(n):
+            p, q = x[r], y[r]
+            p = p if p > q or p != p else q
+            q = z[r] if op == 16 else p
+            d[r] = p if p < q or p != p else q
 
 
 @_jit
@@ -302,16 +323,17 @@ def _expression(ints, floats, o, xs, x0, x_step, outs, o0, o_step, work, w0, w_s
         if op == POWER and ints[op_at + ib] == 0:  # numpy's fast paths for an array to a constant power
             e = floats[value_at + ib]
             op = SQUARE if e == 2.0 else (SQRT if e == 0.5 else (RECIPROCAL if e == -1.0 else op))
-        for r in range(n):
-            if op == 0:
-                v = floats[value_at + i]
-            elif op == 1:
-                v = xs[x0 + ia * x_step + r]
-            elif op == 2:
-                v = outs[o0 + ia * o_step + r]
-            else:
-                v = _expression_op(op, work[a + r], work[b + r], work[c + r])
-            work[dst + r] = v
+        if op == 0:
+            for r in range(n):
+                work[dst + r] = floats[value_at + i]
+        elif op == 1:
+            for r in range(n):
+                work[dst + r] = xs[x0 + ia * x_step + r]
+        elif op == 2:
+            for r in range(n):
+                work[dst + r] = outs[o0 + ia * o_step + r]
+        else:
+            _expression_op(op, work, dst, a, b, c, n)
     for r in range(n):
         outs[o0 + o * o_step + r] = work[dst + r]
 
