@@ -116,6 +116,10 @@ output q = v / (d - 5)
 output m = min(a, v / (d - d)) - max(0 / v, a)
 output c = clip(v ^ 0.5, a, 2 - d) + min(q, 1, a)
 output p = (v - d) ^ -1 + d ^ v + (-0.5) ^ 1.5
+output mn = min(a, 0 / v)
+output mx = max(a, 0 / v)
+output cl = clip(0.5, 0, 0 / v) + clip(a, 0.2, 0.4)
+output powers = v ^ 2 + d ^ 0.5 + (v + 2) ^ -1
 if d is near and v is fast then a is hi
 if d is near then a is lo
 """
@@ -126,7 +130,9 @@ def test_expression_nan_semantics_match_numpy():
     ``^ -1`` (at -0 and -inf), a power of a negative base, infinite inputs."""
     rb = fuzzyc.loads(NAN_SEMANTICS, path="nan.fz")
     X = np.array([[5, 0], [5, -0.0], [5, 1], [10, 1], [0, -1], [3, np.inf], [3, -np.inf], [7, 0.5], [0, -0.0]])
-    q, m, c, p = _check(rb, X)[:, 1:].T
+    q, m, c, p, mn, mx, cl = _check(rb, X)[:, 1:8].T
+    # a NaN second argument wins, as in np.minimum (Python's and numba's min would return a)
+    assert np.isnan([mn[[0, 1, 8]], mx[[0, 1, 8]], cl[[0, 1, 8]]]).all() and np.isfinite([mn[3], mx[3], cl[3]]).all()
     assert np.isnan(q[0]) and q[2] == np.inf and np.isnan(m[0]) and np.isnan(p).all()
     assert np.isnan(c[[4, 6]]).all() and np.isnan(c[0]) and np.isfinite(c[[3, 7]]).all()
 
@@ -141,3 +147,12 @@ def test_a_nan_input_names_the_input_as_the_interpreter_does():
             fuzzyc.compile(rb, jit=jit)(X)
         messages.append(str(info.value))
     assert messages[0] == messages[1] and "row 150" in messages[0]
+
+
+def test_constant_powers_take_numpys_fast_paths():
+    """numpy computes an array ``** 2.0``, ``** 0.5`` and ``** -1.0`` (a literal: ``-1`` is a
+    number, not a negation) as a square, a square root and a reciprocal, which differ from pow()
+    in about one value in a thousand: so must the loop."""
+    rb = fuzzyc.loads(NAN_SEMANTICS, path="nan.fz")
+    rng = np.random.default_rng(3)
+    _check(rb, np.column_stack([rng.uniform(0, 10, 5000), rng.uniform(-1, 1, 5000)]))

@@ -240,6 +240,8 @@ def _expression(e, plan: Plan, ops: list, args: list, values: list) -> int:
 
     if isinstance(e, ex.Number):
         return emit("number", value=e.value)
+    if isinstance(e, ex.Negate) and isinstance(e.operand, ex.Number):  # a literal: -1 in x ^ -1 is a constant
+        return emit("number", value=-e.operand.value)
     if isinstance(e, ex.Name):
         for inp in plan.inputs:  # a name is an input's before an output's
             if inp.name == e.name:
