@@ -156,3 +156,9 @@ def test_constant_powers_take_numpys_fast_paths():
     rb = fuzzyc.loads(NAN_SEMANTICS, path="nan.fz")
     rng = np.random.default_rng(3)
     _check(rb, np.column_stack([rng.uniform(0, 10, 5000), rng.uniform(-1, 1, 5000)]))
+
+
+def test_a_negative_zero_input_is_clipped_as_numpy_clips_it():
+    """-0.0 at a range's low end of 0 reads +0.0, as np.clip gives it: 1 / x is +inf, not -inf."""
+    rb = fuzzyc.loads(NAN_SEMANTICS.replace("output q = v / (d - 5)", "output q = 1 / d"), path="nan.fz")
+    assert _check(rb, np.array([[-0.0, 0.5], [0.0, 0.5]]))[:, 1].tolist() == [np.inf, np.inf]

@@ -388,7 +388,8 @@ def evaluate(X, OUT, ints, floats, scratch):
                 v = X[k, start + r]
                 if v != v:
                     return start + r
-                x[k, r] = min(max(v, lo[k]), hi[k])
+                v = v if v > lo[k] else lo[k]  # np.clip's: -0.0 at a bound of 0.0 reads +0.0
+                x[k, r] = v if v < hi[k] else hi[k]
         for j in range(R):
             _memberships(row_shape[j], row_params, j, x, row_input[j], mu, n)
         for a in range(A):
@@ -566,7 +567,8 @@ def evaluate_row(values, ints, floats, work, out):
         v = values[k]
         if v != v:
             return 0
-        work[xs + k] = min(max(v, floats[k]), floats[n_in + k])
+        v = v if v > floats[k] else floats[k]  # as np.clip (signed zeros)
+        work[xs + k] = v if v < floats[n_in + k] else floats[n_in + k]
     for j in range(R):
         work[mu + j] = membership(ints[row_shape + j], floats, row_params + 4 * j, work[xs + ints[row_input + j]])
     for a in range(A):
