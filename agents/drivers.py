@@ -134,8 +134,11 @@ class Reflex(Driver):
     def away(self, r: np.ndarray) -> np.ndarray:
         """Turn [N]: full rate toward the more open side where something is close ahead, else 0."""
         blocked = (r[:, self.front] < self.reflex_range).any(axis=1)
-        side = np.where(r[:, self.left].sum(1) >= r[:, self.right].sum(1), LEFT, RIGHT)
-        return np.where(blocked, side, 0.0)
+        return np.where(blocked, self.open_side(r), 0.0)
+
+    def open_side(self, r: np.ndarray) -> np.ndarray:
+        """[N]: LEFT where the left beams read more in total than the right ones (or as much), else RIGHT."""
+        return np.where(r[:, self.left].sum(1) >= r[:, self.right].sum(1), LEFT, RIGHT)
 
     def __call__(self, obs):
         return self._actions(TOP_SPEED, self.away(self.lidar.ranges(obs)), len(obs))
@@ -192,7 +195,7 @@ class GoalSeek(Reflex):
         return self._actions(TOP_SPEED, turn, len(obs))
 
 
-class PotentialField(Driver):
+class PotentialField(Reflex):
     """An artificial potential field (Khatib's): every beam pushes the heading away from what it
     sees with weight 1 / r^2, so the nearest things steer most, and the speed falls from the top
     at 2.5 m clear ahead to standing still at 1 m. Under 1.3 m ahead it turns at the full rate
@@ -205,11 +208,8 @@ class PotentialField(Driver):
     description = "steers away from every beam by 1 / r^2, slows from 2.5 m ahead, turns in place at 1 m"
 
     def __init__(self, lidar: Lidar = DEFAULT_LIDAR, stop_at: float = 1.0, slow_from: float = 2.5, gain: float = 2.0):
-        super().__init__(lidar)
-        angles = lidar.angles
-        self.front = np.abs(angles) <= FRONT_HALF_ANGLE + 1e-9
-        self.left, self.right = angles > 1e-9, angles < -1e-9
-        self.sines = np.sin(angles)
+        super().__init__(lidar)  # the reflex's front, left and right beams and its open side
+        self.sines = np.sin(lidar.angles)
         self.stop_at, self.slow_from, self.gain = stop_at, slow_from, gain
 
     def __call__(self, obs):
@@ -217,8 +217,7 @@ class PotentialField(Driver):
         ahead = r[:, self.front].min(axis=1)
         speed = 2.0 * np.clip((ahead - self.stop_at) / (self.slow_from - self.stop_at), 0.0, 1.0) - 1.0
         push = -(self.sines / np.maximum(r, 0.05) ** 2).sum(axis=1)  # > 0: more on the right, turn left
-        open_side = np.where(r[:, self.left].sum(1) >= r[:, self.right].sum(1), LEFT, RIGHT)
-        turn = np.where(ahead <= self.stop_at + 0.3, open_side, np.clip(self.gain * push, RIGHT, LEFT))
+        turn = np.where(ahead <= self.stop_at + 0.3, self.open_side(r), np.clip(self.gain * push, RIGHT, LEFT))
         return self._actions(speed, turn, len(obs))
 
 
