@@ -27,6 +27,12 @@ def episode_seed(run_seed: int, index: int) -> int:
     return int(np.random.SeedSequence([int(run_seed), int(index)]).generate_state(1)[0])
 
 
+def env_setting(env_kwargs: dict) -> dict:
+    """An env's keyword arguments besides its map and its reward (`map`, `rulebook`): how it senses
+    and runs (a lidar scaling, say), which a policy must see again wherever it drives."""
+    return {k: v for k, v in env_kwargs.items() if k not in ("map", "rulebook")}
+
+
 def make_envs(env_id: str, num_envs: int, env_kwargs: dict[str, Any]) -> gymnasium.vector.VectorEnv:
     """A vector env: the env's native one when it registers a vector entry point, else sync.
 

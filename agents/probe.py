@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.drivers import DEFAULT_LIDAR, Lidar, driver_names, kind_on, make_driver, resolve
-from agents.envs import TASK_ENV_IDS, EnvError, drive_episodes, episode_seed, make_envs
+from agents.envs import TASK_ENV_IDS, EnvError, drive_episodes, env_setting, episode_seed, make_envs
 
 Policy = Callable[[np.ndarray], np.ndarray]
 """observations [N, obs] float32 -> actions [N, 2] in [-1, 1]."""
@@ -113,8 +113,8 @@ def trained_agent(run_dir: Path, name: str | None = None) -> Contender:
             return actor(torch.from_numpy(np.ascontiguousarray(obs, dtype=np.float32))).numpy()
 
     run = Path(run_dir)
-    env = {k: v for k, v in config.env_kwargs.items() if k not in ("map", "rulebook")}
-    return Contender(name or f"agent {(run if run.is_dir() else run.parent).name}", "agent", policy, env)
+    name = name or f"agent {(run if run.is_dir() else run.parent).name}"
+    return Contender(name, "agent", policy, env_setting(config.env_kwargs))
 
 
 def agents_env(agents: list[Contender], env_kwargs: dict) -> dict:

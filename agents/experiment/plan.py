@@ -15,7 +15,7 @@ from pathlib import Path
 from agents.checkpoint import sha256_text
 from agents.config import apply_overrides, preset
 from agents.drivers import driver_names
-from agents.envs import TASK_ENV_IDS
+from agents.envs import TASK_ENV_IDS, env_setting
 from agents.experiment.spec import Spec
 
 
@@ -154,7 +154,7 @@ def driver_runs(spec: Spec, out: Path) -> tuple[DriverRun, ...]:
     first_of: dict[str, str] = {}
     for name in spec.rulebooks:
         first_of.setdefault(spec.task_of(name), name)
-    env = {k: v for k, v in spec.training.config.get("env_kwargs", {}).items() if k not in ("map", "rulebook")}
+    env = env_setting(spec.training.config.get("env_kwargs", {}))
     extra = [sorted(env.items())] if env else []  # no extra: the fingerprints of runs made before env_kwargs
     runs = []
     for task, rulebook in first_of.items():
