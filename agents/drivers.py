@@ -221,6 +221,26 @@ class PotentialField(Reflex):
         return self._actions(speed, turn, len(obs))
 
 
+class Cautious(PotentialField):
+    """The potential field, slower (from 3.5 m clear ahead to standing still at 1.5 m), that
+    stands still, without turning, while any beam reads under 1 m. It trades travel for survival
+    under the env's noise: turning in place sweeps the beams over walls that were out of view, and
+    every step near a wall is a draw of the noise. On a cluttered map it mostly waits; it shows
+    how much survival a driver that still travels can have there."""
+
+    name, kind = "cautious", "traveling"
+    description = "the potential field from 3.5 m, standing still while anything is within 1 m"
+
+    def __init__(self, lidar: Lidar = DEFAULT_LIDAR, halt_within: float = 1.0):
+        super().__init__(lidar, stop_at=1.5, slow_from=3.5)
+        self.halt_within = halt_within
+
+    def __call__(self, obs):
+        actions = super().__call__(obs)
+        actions[self.lidar.ranges(obs).min(axis=1) < self.halt_within] = (STAND_STILL, 0.0)
+        return actions
+
+
 class Random(Driver):
     """Uniform random actions, drawn from its own seeded generator (the same seed, the same
     actions for the same batch sizes)."""
@@ -236,7 +256,9 @@ class Random(Driver):
         return self.rng.uniform(-1.0, 1.0, size=(len(obs), 2)).astype(np.float32)
 
 
-DRIVERS = {d.name: d for d in (Reflex, WallFollow, PotentialField, GoalSeek, CircleLeft, CircleRight, Stop, Random)}
+DRIVERS = {
+    d.name: d for d in (Reflex, WallFollow, PotentialField, Cautious, GoalSeek, CircleLeft, CircleRight, Stop, Random)
+}
 """Every scripted driver by name."""
 GOAL_ONLY = ("goal-seek",)
 

@@ -72,6 +72,8 @@ class ProbeResult:
     wall_time_s: float
     cpu_time_s: float
     """this process's CPU time for the rollout (on a shared machine, the wall time is not it)."""
+    env: dict = field(default_factory=dict)
+    """the env's arguments besides map and rulebook (given, or the agents' training env)."""
 
     def to_dict(self) -> dict:
         out = asdict(self)
@@ -250,15 +252,18 @@ def probe(
     outcomes = rollout(contenders, TASK_ENV_IDS[task], kwargs, episodes, seed)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     rows = standings(outcomes, {c.name: c.kind for c in contenders})
-    return ProbeResult(str(rulebook), map_name, task, episodes, seed, rows, warnings_for(rows), wall, cpu)
+    return ProbeResult(
+        str(rulebook), map_name, task, episodes, seed, rows, warnings_for(rows), wall, cpu, env_setting(kwargs)
+    )
 
 
 # --- output -------------------------------------------------------------------------------------
 def text_table(result: ProbeResult) -> str:
     rate = success_name(result.task)
+    env = "".join(f", {key}={value}" for key, value in result.env.items())
     lines = [
-        f"{result.rulebook} on {result.map} ({result.task}): {result.episodes} episodes per driver from the same "
-        f"starts (seed {result.seed}), {result.wall_time_s:.1f} s ({result.cpu_time_s:.1f} s CPU)",
+        f"{result.rulebook} on {result.map} ({result.task}{env}): {result.episodes} episodes per driver from the "
+        f"same starts (seed {result.seed}), {result.wall_time_s:.1f} s ({result.cpu_time_s:.1f} s CPU)",
         "",
         f"{'rank':>4}  {'driver':<22} {'kind':<10} {'return':>16} {'per step':>9} {rate:>9} "
         f"{'collision':>9} {'path (m)':>9} {'time (s)':>9}",

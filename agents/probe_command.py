@@ -1,5 +1,5 @@
 """`fuzzynav probe RULEBOOK --map MAP [--task avoid|goal] [--episodes N] [--seed S] [--agent RUN_DIR ...]
-[--driver NAME ...] [--format text|json] [-o chart.png [--force]]`.
+[--driver NAME ...] [--env-arg KEY=VALUE ...] [--format text|json] [-o chart.png [--force]]`.
 
 Exit 0 with the table (warnings on stderr, and in the JSON); 1 with one error (a rulebook's
 diagnostics in full); 2 for usage. An existing chart is never overwritten without --force.
@@ -24,10 +24,10 @@ def add_parser(commands) -> argparse.ArgumentParser:
         "probe",
         help="rank scripted reference drivers (and trained agents) by a rulebook's reward",
         description="Roll out scripted reference drivers (stop, reflex, circle left/right, wall-follow, "
-        "potential field, random; goal-seek on goal) and, with --agent, trained agents, all from the same seeded "
-        "starts with the "
-        "rulebook's reward, and rank them by return. Warns when a degenerate driver (stopping, circling) "
-        "out-earns a traveling one, and when a trained agent earns less than the best scripted driver.",
+        "potential field, cautious, random; goal-seek on goal) and, with --agent, trained agents, all from the same "
+        "seeded starts with the rulebook's reward, and rank them by return. Warns when a degenerate driver "
+        "(stopping, circling) out-earns a traveling one, and when a trained agent earns less than the best "
+        "scripted driver.",
     )
     parser.add_argument("rulebook", type=Path, metavar="RULEBOOK", help="reward rulebook (.fz or .yaml)")
     parser.add_argument("--map", default="simple", help="map name or ROS map YAML path (default simple)")
@@ -42,6 +42,14 @@ def add_parser(commands) -> argparse.ArgumentParser:
         action="append",
         metavar="NAME",
         help=f"only these scripted drivers (repeatable; default all that fit the task): {', '.join(DRIVERS)}",
+    )
+    parser.add_argument(
+        "--env-arg",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="an argument of the env besides map and rulebook (repeatable; YAML values): lidar_scaling=log, "
+        "lidar_noise=0, ...",
     )
     parser.add_argument("--format", choices=("text", "json"), default="text", help="output format (default text)")
     parser.add_argument("-o", "--output", type=Path, metavar="CHART.png", help="write a bar chart of the returns")
@@ -60,6 +68,10 @@ def run(args: argparse.Namespace) -> int:
 
     if args.episodes < 1:
         return fail("--episodes must be >= 1")
+    try:
+        env_kwargs = env_arguments(args.env_arg)
+    except ValueError as error:
+        return fail(str(error))
     if args.output is not None:
         if args.output.suffix.lower() != ".png":
             return fail(f"-o {args.output}: the chart is a PNG; name it CHART.png")
@@ -75,7 +87,9 @@ def run(args: argparse.Namespace) -> int:
     from agents.probe import chart_png, probe, text_table
 
     try:
-        result = probe(args.rulebook, args.map, args.task, args.episodes, args.seed, args.agent, args.driver)
+        result = probe(
+            args.rulebook, args.map, args.task, args.episodes, args.seed, args.agent, args.driver, env_kwargs
+        )
     except (EnvError, checkpoint.CheckpointError, ValueError) as error:
         return fail(str(error).strip().splitlines()[0])
     except OSError as error:
@@ -95,3 +109,24 @@ def run(args: argparse.Namespace) -> int:
     for warning in result.warnings:
         print(f"fuzzynav probe: warning: {warning}", file=sys.stderr)
     return 0
+
+
+def env_arguments(items: list[str]) -> dict:
+    """`--env-arg KEY=VALUE` items as env keyword arguments, each value read as YAML (0.05, log,
+    true); ValueError for an item without `=`, or for map and rulebook, which have their own
+    arguments."""
+    import yaml
+
+    out = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip().replace("-", "_")
+        if not sep or not key:
+            raise ValueError(f"--env-arg needs KEY=VALUE, got {item!r}")
+        if key in ("map", "rulebook"):
+            raise ValueError(f"--env-arg {key}=...: give the {key} as {'--map' if key == 'map' else 'RULEBOOK'}")
+        try:
+            out[key] = yaml.safe_load(text)
+        except yaml.YAMLError:
+            out[key] = text
+    return out

@@ -130,3 +130,20 @@ def test_lidar_of_env_reads_the_env_observation_back_as_its_readings(scaling):
         floor = 0.25 if scaling == "log" else 0.0  # the log scaling sees nothing nearer
         np.testing.assert_allclose(lidar.ranges(obs), np.maximum(truth, floor), rtol=1e-5, atol=1e-5)
         obs, *_ = envs.step(np.zeros((16, 2), dtype=np.float32))
+
+
+def test_cautious_stands_still_while_anything_is_within_a_metre_and_is_a_slower_potential_field_otherwise():
+    from agents.drivers import PotentialField
+
+    cautious, slower = make_driver("cautious"), PotentialField(LIDAR, stop_at=1.5, slow_from=3.5)
+    np.testing.assert_array_equal(cautious(scan(0.9, 8, 8, 8, 8, 8, 8)), [[-1, 0]])  # near at a side: no turn
+    np.testing.assert_array_equal(cautious(scan(8, 8, 8, 0.95, 8, 8, 8)), [[-1, 0]])
+    clear = scan(1.1, 3, 8, 2.5, 8, 5, 5)  # nothing within 1 m: the potential field, from 3.5 m
+    np.testing.assert_array_equal(cautious(clear), slower(clear))
+    v, w = cautious(clear)[0]
+    assert -1 < v < make_driver("potential field")(clear)[0, 0] and w > 0
+    obs = many_scans()
+    near = LIDAR.ranges(obs).min(axis=1) < 1.0
+    assert 0 < near.sum() < len(obs)
+    np.testing.assert_array_equal(cautious(obs)[~near], slower(obs)[~near])
+    assert (cautious(obs)[near] == [-1, 0]).all()

@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 from paths import RULEBOOKS
+from test_sim_support import WILLOW, needs_shared_maps
 
 from agents.cli import main
 from agents.probe import Contender, Standing, probe, rollout, warnings_for
@@ -243,3 +244,49 @@ def test_potential_field_survives_the_simple_map_and_outearns_every_other_driver
         assert field.success_rate > rows[other].success_rate
         margin = 3 * np.hypot(field.return_stderr, rows[other].return_stderr)
         assert field.mean_return - rows[other].mean_return > margin
+
+
+def test_env_arguments_reach_the_env_and_are_named_in_the_table_and_the_json(capsys):
+    code, out, err = run_cli(capsys, PAPER, "--episodes", 6, "--driver", "stop", "--env-arg", "lidar_noise=0")
+    assert code == 0, err
+    assert out.splitlines()[0].startswith(f"{PAPER} on simple (avoid, lidar_noise=0): 6 episodes")
+    assert " 100.0% " in out.splitlines()[3]  # no noise, no collision for a robot standing still
+    code, out, err = run_cli(
+        capsys, PAPER, "--episodes", 3, "--driver", "stop", "--env-arg", "lidar-scaling=log", "--format", "json"
+    )
+    assert code == 0, err
+    assert json.loads(out)["env"] == {"lidar_scaling": "log"}
+    noisy = probe(PAPER, "simple", "avoid", episodes=40, drivers=["reflex"]).standings[0]
+    quiet = probe(PAPER, "simple", "avoid", episodes=40, drivers=["reflex"], env_kwargs={"lidar_noise": 0.0})
+    assert quiet.env == {"lidar_noise": 0.0} and quiet.standings[0].success_rate > noisy.success_rate + 0.05
+
+
+def test_bad_env_arguments_are_one_clear_error(capsys):
+    for arg, message in [
+        ("lidar_noise", "--env-arg needs KEY=VALUE, got 'lidar_noise'"),
+        ("map=office", "--env-arg map=...: give the map as --map"),
+        ("rulebook=x.fz", "--env-arg rulebook=...: give the rulebook as RULEBOOK"),
+    ]:
+        code, _, err = run_cli(capsys, PAPER, "--env-arg", arg)
+        assert code == 1 and err.strip() == f"fuzzynav probe: error: {message}"
+    code, _, err = run_cli(capsys, PAPER, "--episodes", 2, "--env-arg", "lidar_scaling=lg")
+    assert code == 1 and "lidar scaling must be one of linear, log, got 'lg'" in err and "Traceback" not in err
+    code, _, err = run_cli(capsys, PAPER, "--episodes", 2, "--env-arg", "lidar_nois=0")
+    assert code == 1 and "unexpected keyword argument 'lidar_nois'" in err and len(err.strip().splitlines()) == 1
+
+
+@needs_shared_maps
+def test_on_willow_garage_every_driver_that_travels_survives_less_than_standing_still():
+    """What 90 % survival on the real Willow Garage map asks for (docs/results.md): under the env's
+    lidar noise standing still is the safest driver there, the more a driver travels the less it
+    survives, and without the noise the potential field survives as often as it does on simple."""
+    rows = {s.name: s for s in probe(PAPER, str(WILLOW), "avoid", episodes=150, drivers=DRIVEN).standings}
+    stop, cautious, field = rows["stop"], rows["cautious"], rows["potential field"]
+    assert stop.success_rate > cautious.success_rate > field.success_rate + 0.1
+    assert stop.path_length_m == 0 < cautious.path_length_m < field.path_length_m
+    quiet = probe(PAPER, str(WILLOW), "avoid", episodes=150, drivers=DRIVEN, env_kwargs={"lidar_noise": 0.0})
+    rows = {s.name: s for s in quiet.standings}
+    assert rows["stop"].success_rate == 1 and rows["potential field"].success_rate > field.success_rate + 0.15
+
+
+DRIVEN = ["stop", "cautious", "potential field"]
