@@ -188,6 +188,10 @@ def run_train(args: argparse.Namespace) -> int:
             progress=progress,
             checkpoint_minutes=args.checkpoint_minutes,
         )
+    except EnvError:
+        if data is None:  # a new run that never started: leave no half-made directory behind
+            rundir.discard_new(run)
+        raise
     except Interrupted as stop:
         print(
             f"\nfuzzynav: interrupted; checkpoint saved to {stop}. Continue with: fuzzynav train --resume {run}",

@@ -7,11 +7,15 @@ index. That is what makes resume exact and evaluation independent of `num_envs`.
 
 from __future__ import annotations
 
+import difflib
 import importlib
+import inspect
+import re
 from typing import Any
 
 import gymnasium
 import numpy as np
+from gymnasium.envs.registration import load_env_creator
 
 # gymnasium 1.x reads no plugin entry points: the `module:` prefix makes gymnasium import the
 # simulator package that registers these ids (agents itself never imports it).
@@ -52,12 +56,33 @@ def make_envs(env_id: str, num_envs: int, env_kwargs: dict[str, Any]) -> gymnasi
         envs = gymnasium.make_vec(env_id, num_envs=num_envs, vectorization_mode=mode, **env_kwargs)
     except Exception as error:  # foreign code (simulator, rulebook compiler): report, don't crash
         reason = (str(error).strip().splitlines() or [""])[0]
+        unknown = re.search(r"unexpected keyword argument '(\w+)'", reason) if isinstance(error, TypeError) else None
+        if unknown is not None:
+            raise EnvError(unknown_argument(spec, mode, unknown.group(1))) from None
         raise EnvError(f"cannot make {env_id} with {env_kwargs}: {type(error).__name__}: {reason}") from None
     check_spaces(envs, env_id)
     mode = envs.metadata.get("autoreset_mode")
     if mode is not None and getattr(mode, "name", str(mode)) == "SAME_STEP":
         raise EnvError(f"{env_id}: autoreset mode SAME_STEP is not supported (NEXT_STEP or DISABLED)")
     return envs
+
+
+def unknown_argument(spec, mode: str, name: str) -> str:
+    """An env argument its constructor does not take, with the closest it does and all of them."""
+    entry = spec.vector_entry_point if mode == "vector_entry_point" else spec.entry_point
+    try:
+        creator = load_env_creator(entry) if isinstance(entry, str) else entry
+        parameters = inspect.signature(creator).parameters.values()
+    except (ImportError, AttributeError, TypeError, ValueError):
+        return f"{spec.id} takes no argument {name!r}"
+    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    known = [p.name for p in parameters if p.kind in kinds and p.name not in ("self", "num_envs")]
+    close = difflib.get_close_matches(name, known, n=1)
+    return (
+        f"{spec.id} takes no argument {name!r}"
+        + (f"; did you mean {close[0]!r}?" if close else "")
+        + f" (its arguments: {', '.join(known)})"
+    )
 
 
 def check_spaces(envs: gymnasium.vector.VectorEnv, env_id: str) -> None:

@@ -41,10 +41,27 @@ def prepare_new(out: Path, force: bool) -> None:
         if not force:
             raise RunDirError(f"--out {out} is not empty; use --resume {out} to continue or --force to start over")
         for path in out.iterdir():
-            if path.name in OUR_FILES or path.name.startswith(
-                ("rulebook.", "trajectories-", ".checkpoint.pt.", ".best.pt.")
-            ):
+            if _ours(path):
                 path.unlink()
+
+
+def _ours(path: Path) -> bool:
+    return path.name in OUR_FILES or path.name.startswith(
+        ("rulebook.", "trajectories-", ".checkpoint.pt.", ".best.pt.")
+    )
+
+
+def discard_new(out: Path) -> None:
+    """Undo `prepare_new` and what followed it when a new run fails before it trains (its env
+    cannot be made, say): our files go, and the directory if that leaves it empty, so the same
+    command can run again without --force. Anything else in it stays."""
+    if not out.is_dir():
+        return
+    for path in out.iterdir():
+        if path.is_file() and _ours(path):
+            path.unlink()
+    if not any(out.iterdir()):
+        out.rmdir()
 
 
 def write_json(path: Path, data) -> None:

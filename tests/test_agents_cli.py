@@ -313,3 +313,18 @@ def test_resume_with_another_rulebook_keeps_that_one(trained, tmp_path, capsys):
     assert "differs from the rulebook" in done.stderr
     assert sorted(p.name for p in run.glob("rulebook.*")) == ["rulebook.sha256", "rulebook.yaml"]
     in_process(capsys, "train", "--resume", run, "--episodes", 1, "--no-progress", check=0)  # hash matches now
+
+
+def test_a_run_whose_env_cannot_be_made_names_the_fix_and_leaves_nothing_behind(tmp_path, capsys):
+    typo = ["--set", "env_kwargs={lidar_nois: 0}"]
+    for out, more in [(tmp_path / "one", []), (tmp_path / "population", ["--seeds", "0,1"])]:
+        done = in_process(capsys, "train", "--steps", 10, "--out", out, *typo, *more)
+        one_line_error(done, "fuzzynav/Avoid-v0 takes no argument 'lidar_nois'; did you mean 'lidar_noise'?")
+        assert not out.exists()  # the same command, mended, runs without --force
+    one_line_error(in_process(capsys, "train", "--steps", 10, "--map", "nowhere.yaml", "--out", out), "nowhere.yaml")
+    assert not out.exists()
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("mine")
+    one_line_error(in_process(capsys, "train", "--steps", 10, "--out", mine, "--force", *typo), "lidar_nois")
+    assert [p.name for p in mine.iterdir()] == ["notes.txt"]  # only what the failed start wrote went

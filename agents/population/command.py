@@ -17,6 +17,7 @@ from pathlib import Path
 
 from agents import checkpoint, rundir
 from agents.config import Config, ConfigError, apply_overrides, extended_budget
+from agents.envs import EnvError
 from agents.metrics import MovingAverage
 from agents.population import store
 from agents.population.members import Counters, stop_reason
@@ -149,6 +150,12 @@ def run_population(args: argparse.Namespace) -> int:
         results = train_population(
             specs, out, resume=data, progress=progress, checkpoint_minutes=args.checkpoint_minutes
         )
+    except EnvError:
+        if data is None:  # a new population that never started: leave no half-made directories behind
+            for spec in specs:
+                rundir.discard_new(spec.run_dir)
+            rundir.discard_new(out)
+        raise
     except Interrupted as stop:
         print(
             f"\nfuzzynav: interrupted; checkpoint saved to {stop}. Continue with: fuzzynav train --resume {out}",
