@@ -25,7 +25,7 @@ from agents.config import (
     parse_value,
     preset,
 )
-from agents.envs import TASK_ENV_IDS, EnvError
+from agents.envs import ENV_ARG_HELP, TASK_ENV_IDS, EnvError, env_arguments
 from fuzzyc.atomic import OutputError
 
 EXIT_ERROR = 1
@@ -88,6 +88,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--rulebook", help="use this rulebook instead of the one stored with the run")
     evaluate.add_argument("--task", choices=sorted(TASK_ENV_IDS), help="override the run's task")
     evaluate.add_argument("--env", help="override the run's gymnasium env id")
+    evaluate.add_argument("--env-arg", action="append", default=[], metavar="KEY=VALUE", help=ENV_ARG_HELP)
     evaluate.add_argument("--trajectories", type=int, default=20, help="sample trajectories drawn per map")
     evaluate.add_argument("--out", type=Path, help="where to write results (default: the run directory)")
     evaluate.add_argument(
@@ -321,6 +322,10 @@ def _plot_training(run: Path, config: Config) -> None:
 def run_evaluate(args: argparse.Namespace) -> int:
     from agents.evaluate import evaluate_run, markdown_table
 
+    try:
+        env_args = env_arguments(args.env_arg, {"map": "--maps", "rulebook": "--rulebook"})
+    except ValueError as error:
+        raise ConfigError(str(error)) from None
     report = evaluate_run(
         args.run,
         maps=[m.strip() for m in args.maps.split(",") if m.strip()] if args.maps else None,
@@ -330,6 +335,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
         rulebook=args.rulebook,
         task=args.task,
         env=args.env,
+        env_args=env_args,
         trajectories=args.trajectories,
         out=args.out,
         force=args.force,

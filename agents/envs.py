@@ -37,6 +37,30 @@ def env_setting(env_kwargs: dict) -> dict:
     return {k: v for k, v in env_kwargs.items() if k not in ("map", "rulebook")}
 
 
+ENV_ARG_HELP = "an env argument to set or override (repeatable; YAML values): lidar_noise=0, lidar_scaling=log, ..."
+
+
+def env_arguments(items: list[str], own: dict[str, str]) -> dict:
+    """`--env-arg KEY=VALUE` items as env keyword arguments, each value read as YAML (0.05, log,
+    true); ValueError for an item without `=`, or for a key in `own` (an argument that has its
+    own option: `own[key]` names it, e.g. {"map": "--maps"})."""
+    import yaml
+
+    out = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip().replace("-", "_")
+        if not sep or not key:
+            raise ValueError(f"--env-arg needs KEY=VALUE, got {item!r}")
+        if key in own:
+            raise ValueError(f"--env-arg {key}=...: give the {key} as {own[key]}")
+        try:
+            out[key] = yaml.safe_load(text)
+        except yaml.YAMLError:
+            out[key] = text
+    return out
+
+
 def make_envs(env_id: str, num_envs: int, env_kwargs: dict[str, Any]) -> gymnasium.vector.VectorEnv:
     """A vector env: the env's native one when it registers a vector entry point, else sync.
 

@@ -55,6 +55,7 @@ def evaluate_run(
     rulebook: str | None = None,
     task: str | None = None,
     env: str | None = None,
+    env_args: dict | None = None,
     trajectories: int = 20,
     out: Path | None = None,
     force: bool = False,
@@ -64,7 +65,8 @@ def evaluate_run(
     ``tasks`` tasks per map (None or empty ``maps``: the map it was trained on) and write
     ``evaluation.json``, ``evaluation.md`` and one trajectory picture per map into ``out`` (the
     run directory by default), refusing to replace earlier results unless ``force``.
-    ``rulebook``, ``task``, ``env`` override the run's own. Returns the report (evaluation.json)."""
+    ``rulebook``, ``task``, ``env`` override the run's own, and ``env_args`` its env's other
+    arguments (a quieter lidar, say). Returns the report (evaluation.json)."""
     if tasks < 1:
         raise ConfigError("--tasks must be >= 1")
     if num_envs < 1:
@@ -78,7 +80,7 @@ def evaluate_run(
     if note:
         print(f"fuzzynav: {note}", file=sys.stderr)
     env_id = env or (TASK_ENV_IDS[task] if task else config.env_id)
-    env_kwargs = dict(config.env_kwargs)
+    env_kwargs = {**config.env_kwargs, **(env_args or {})}
     if path is not None:
         env_kwargs["rulebook"] = path
     map_names = list(maps) if maps else [env_kwargs.get("map")]
@@ -105,6 +107,8 @@ def evaluate_run(
         results[label] = summary
 
     report = {"run": str(run_dir), "checkpoint_episodes": data["counters"]["episodes"], "maps": results}
+    if env_args:
+        report["env_args"] = dict(env_args)
     rundir.write_json(out / "evaluation.json", report)
     write_text_atomic(out / "evaluation.md", markdown_table(results))
     return report

@@ -17,7 +17,7 @@ EXIT_ERROR = 1
 
 def add_parser(commands) -> argparse.ArgumentParser:
     from agents.drivers import DRIVERS
-    from agents.envs import TASK_ENV_IDS
+    from agents.envs import ENV_ARG_HELP, TASK_ENV_IDS
     from agents.probe import DEFAULT_SEED
 
     parser = commands.add_parser(
@@ -48,8 +48,7 @@ def add_parser(commands) -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="an argument of the env besides map and rulebook (repeatable; YAML values): lidar_scaling=log, "
-        "lidar_noise=0, ...",
+        help=ENV_ARG_HELP,
     )
     parser.add_argument("--format", choices=("text", "json"), default="text", help="output format (default text)")
     parser.add_argument("-o", "--output", type=Path, metavar="CHART.png", help="write a bar chart of the returns")
@@ -60,7 +59,7 @@ def add_parser(commands) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     from agents import checkpoint
-    from agents.envs import EnvError
+    from agents.envs import EnvError, env_arguments
 
     def fail(message: str) -> int:
         print(f"fuzzynav probe: error: {message}", file=sys.stderr)
@@ -69,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     if args.episodes < 1:
         return fail("--episodes must be >= 1")
     try:
-        env_kwargs = env_arguments(args.env_arg)
+        env_kwargs = env_arguments(args.env_arg, {"map": "--map", "rulebook": "RULEBOOK"})
     except ValueError as error:
         return fail(str(error))
     if args.output is not None:
@@ -109,24 +108,3 @@ def run(args: argparse.Namespace) -> int:
     for warning in result.warnings:
         print(f"fuzzynav probe: warning: {warning}", file=sys.stderr)
     return 0
-
-
-def env_arguments(items: list[str]) -> dict:
-    """`--env-arg KEY=VALUE` items as env keyword arguments, each value read as YAML (0.05, log,
-    true); ValueError for an item without `=`, or for map and rulebook, which have their own
-    arguments."""
-    import yaml
-
-    out = {}
-    for item in items:
-        key, sep, text = item.partition("=")
-        key = key.strip().replace("-", "_")
-        if not sep or not key:
-            raise ValueError(f"--env-arg needs KEY=VALUE, got {item!r}")
-        if key in ("map", "rulebook"):
-            raise ValueError(f"--env-arg {key}=...: give the {key} as {'--map' if key == 'map' else 'RULEBOOK'}")
-        try:
-            out[key] = yaml.safe_load(text)
-        except yaml.YAMLError:
-            out[key] = text
-    return out

@@ -300,6 +300,14 @@ def test_end_to_end_on_fuzzynav(tmp_path):
     report = json.loads((run / "evaluation.json").read_text())["maps"]
     assert report["simple"]["tasks"] == report["complex"]["tasks"] == 6
     assert (run / "trajectories-simple.png").exists() and (run / "training.png").exists()
+    quiet = tmp_path / "quiet"  # the same agent under a noiseless lidar
+    evaluate = ("evaluate", run, "--maps", "simple", "--tasks", 6, "--num-envs", 3, "--no-progress", "--out", quiet)
+    fuzzynav(*evaluate, "--env-arg", "lidar_noise=0", check=0)
+    written = json.loads((quiet / "evaluation.json").read_text())
+    assert written["env_args"] == {"lidar_noise": 0} and written["maps"]["simple"]["tasks"] == 6
+    assert written["maps"]["simple"] != report["simple"]  # the noise reached the env
+    one_line_error(fuzzynav(*evaluate, "--env-arg", "lidar_nois=0", "--force"), "did you mean 'lidar_noise'?")
+    one_line_error(fuzzynav(*evaluate, "--env-arg", "map=office", "--force"), "give the map as --maps")
 
 
 def test_resume_with_another_rulebook_keeps_that_one(trained, tmp_path, capsys):
