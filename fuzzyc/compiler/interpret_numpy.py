@@ -311,7 +311,7 @@ class Interpreter:
             "MU:triangles": MU[self.triangles[0]] if self.triangles and isinstance(self.triangles[0], slice) else None,
             "LR": None if self.triangles is None else np.empty((len(self.triangles[1]), B)),
             "S": strength,
-            "X": np.empty((len(self.t.input_lo), B)),  # for ``row``
+            "X": np.empty((len(self.policies.names), B)),  # for ``row``
             "OUT": np.empty((len(self.t.output_kind), B)),
             "FA": FA,
             "F": FA[0] if len(FA) == 1 else np.empty(FA.shape[1:]),  # [chain, unit, B]

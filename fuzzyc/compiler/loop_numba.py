@@ -13,6 +13,7 @@ The header of ``ints`` says where each ``Tables`` field starts and stops, in ``i
 from __future__ import annotations
 
 import math
+import zlib
 
 import numba
 import numpy as np
@@ -22,6 +23,13 @@ from fuzzyc.compiler.lowered import BANDS, BLOCK, CONSTANT, DEFUZZIFIERS, EXPR_O
 # error_model="numpy": a float division by zero gives inf/NaN as numpy does, never an exception
 # (the shapes branch on their parameters so that none happens in range anyway).
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+# numba's cache is keyed by this file's text alone, and compiles what it imports from ``lowered``
+# in as literals: their checksum here makes a change to them change this file, so no stale
+# loop is loaded (one read the wrong fields and failed in reshape)
+_LOWERED = (Tables._fields, BLOCK, BANDS, CONSTANT, EXPRESSION, SUGENO, DEFUZZIFIERS, EXPR_OPS)
+if zlib.crc32(repr(_LOWERED).encode()) != 2381640623:
+    raise AssertionError("lowered's fields or codes changed: update their checksum in loop_numba.py")
 
 # The header of ``ints``: the sizes ``evaluate`` reshapes by, then (start, stop) of each field.
 N_IN, N_SAMPLES, COVER_DEPTH = range(3)

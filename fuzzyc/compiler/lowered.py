@@ -10,8 +10,6 @@ with the tables as literals (nothing generated per rulebook but numbers).
 Fields (``R`` membership rows, ``A`` atoms, ``M`` antecedent nodes, ``U`` units over all outputs,
 ``E`` unit members, ``S`` grid samples, ``D`` cover depth, ``n`` inputs, ``m`` outputs):
 
-``input_lo``, ``input_hi`` [n], ``input_policy`` [n]
-    Each input's range and out-of-range policy (``POLICIES`` index; ``input_policy`` applies it).
 ``row_input``, ``row_shape``, ``row_params`` [R, P], ``row_n_params`` [R]
     One membership degree per row: shape ``SHAPES[row_shape]`` of input ``row_input`` with its
     first ``row_n_params`` parameters, MATLAB order, zero padded (``P`` is 4, or the longest
@@ -38,12 +36,12 @@ Fields (``R`` membership rows, ``A`` atoms, ``M`` antecedent nodes, ``U`` units 
 ``member_rule`` [E]
     The rule behind each member, -1 where rules were merged (then a member may stand for several
     rules): the torch kernel of an unmerged plan weighs a member by ``rule_weights[member_rule]``.
-``output_terms`` [m + 1], ``term_shape``, ``term_params`` [T, Q], ``term_n_params`` [T], ``unit_term`` [U]
-    Every term of the fuzzy outputs (output ``o``'s are ``output_terms[o]:output_terms[o + 1]``),
-    as the rows: shape ``SHAPES[term_shape]`` (``constant`` and ``linear`` for Sugeno) with its
-    first ``term_n_params`` parameters, MATLAB order, zero padded; ``unit_term`` is each unit's
-    term. What the sampled and closed-form fields below are computed from: the torch kernel
-    recomputes them from these, so the output terms' parameters stay differentiable.
+``term_shape``, ``term_params`` [T, Q], ``term_n_params`` [T], ``unit_term`` [U]
+    Every term of the fuzzy outputs, output by output, as the rows: shape ``SHAPES[term_shape]``
+    (``constant`` and ``linear`` for Sugeno) with its first ``term_n_params`` parameters, MATLAB
+    order, zero padded; ``unit_term`` is each unit's term. What the sampled and closed-form fields
+    below are computed from: the torch kernel recomputes them from these, so the output terms'
+    parameters stay differentiable.
 ``cover_unit``, ``cover_mu`` [m, S, D], ``grid`` [m, S]
     The sampled output sets (``grid`` kind): at each grid sample the units whose membership is
     nonzero there and that membership, padded with unit ``U`` (strength 0) and 0.
@@ -102,7 +100,6 @@ LOOP_SHAPES = frozenset(range(SHAPES.index("points")))
 """The shapes the compiled loop has a scalar form of (all but ``points``)."""
 NODE_OPS = ("and", "or", "not", "max")
 DEFUZZIFIERS = ("centroid", "bisector", "mom", "som", "lom", "wtaver", "wtsum")
-POLICIES = ("clip", "error", "nan", "matlab")
 OUTPUT_KINDS = ("constant", "grid", "sugeno", "bands", "rows", "expression")
 CONSTANT, GRID, SUGENO, BANDS, ROWS, EXPRESSION = range(len(OUTPUT_KINDS))
 EXPR_OPS = (
@@ -134,9 +131,6 @@ doubles) stays in L1/L2."""
 class Tables(NamedTuple):
     """The plan as flat arrays; every field is described in the module docstring."""
 
-    input_lo: np.ndarray
-    input_hi: np.ndarray
-    input_policy: np.ndarray
     row_input: np.ndarray
     row_shape: np.ndarray
     row_params: np.ndarray
@@ -156,7 +150,6 @@ class Tables(NamedTuple):
     member_root: np.ndarray
     member_weight: np.ndarray
     member_rule: np.ndarray
-    output_terms: np.ndarray
     term_shape: np.ndarray
     term_params: np.ndarray
     term_n_params: np.ndarray
@@ -274,7 +267,7 @@ def tables(plan: Plan, defuzz: str) -> Tables:
     kinds, units_at, members_at, roots, weights, covers, grids, no_fire = [], [0], [0], [], [], [], [], []
     pairs_at, left, right, bands_at, subset, h0, band_width, coef, center = [0], [], [], [0], [], [], [], [], []
     exprs_at, expr_ops, expr_args, expr_values = [0], [], [], []
-    terms_at, term_shapes, member_rule, unit_term = [0], [], [], []
+    term_shapes, member_rule, unit_term = [], [], []
     for out in plan.outputs:
         first = units_at[-1]  # an output's units are numbered on from the previous outputs'
         cover, grid, kind, bands = [[] for _ in range(plan.samples)], np.zeros(plan.samples), CONSTANT, None
@@ -284,7 +277,7 @@ def tables(plan: Plan, defuzz: str) -> Tables:
             no_fire.append(np.nan)
             n_units = 0
         else:
-            unit_term.extend(terms_at[-1] + t for t in out.unit_terms)
+            unit_term.extend(len(term_shapes) + t for t in out.unit_terms)  # numbered on from earlier outputs'
             term_shapes.extend(term.shape for term in out.terms)
             for u, (_, members) in enumerate(out.units):
                 member_rule.extend(out.unit_rules[u] if out.unit_rules is not None else [-1] * len(members))
@@ -314,7 +307,6 @@ def tables(plan: Plan, defuzz: str) -> Tables:
         pairs_at.append(len(left))
         bands_at.append(len(subset))
         exprs_at.append(len(expr_ops))
-        terms_at.append(len(term_shapes))
         units_at.append(first + n_units)
         covers.append(cover)
         grids.append(grid)
@@ -346,9 +338,6 @@ def tables(plan: Plan, defuzz: str) -> Tables:
         level_coef[linear] = P[linear, :n_in]
         level_const = np.where(linear, P[:, n_in] if linear.any() else 0.0, P[:, 0])
     return Tables(
-        input_lo=_f64([i.lo for i in plan.inputs]),
-        input_hi=_f64([i.hi for i in plan.inputs]),
-        input_policy=_i64([POLICIES.index(i.policy) for i in plan.inputs]),
         row_input=_i64([r.input for r in plan.rows]),
         row_shape=_i64([SHAPES.index(r.shape.type) for r in plan.rows]),
         row_params=_f64(params),
@@ -368,7 +357,6 @@ def tables(plan: Plan, defuzz: str) -> Tables:
         member_root=_i64(roots),
         member_weight=_f64(weights),
         member_rule=_i64(member_rule),
-        output_terms=_i64(terms_at),
         term_shape=_i64([SHAPES.index(s.type) for s in term_shapes]),
         term_params=term_params,
         term_n_params=term_n_params,
