@@ -75,7 +75,6 @@ class Node:
 @dataclass(frozen=True)
 class RulePlan:
     index: int
-    root: int | None  # an atom or node id; None where the kernel only needs merged rules
     weight: float
     consequents: tuple[tuple[int, int], ...]  # (output index, term index)
     text: str
@@ -420,7 +419,7 @@ class _Merger:
         return [self.live[j] for j in sorted(self.live)]
 
 
-def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES, merge_rules: bool = True) -> Plan:
+def build_plan(rulebook: Rulebook, merge_rules: bool = True) -> Plan:
     """Number everything once; raise PlanError for what cannot be compiled.
 
     ``merge_rules=False`` keeps one entry per rule (``unit_rules``), so each rule's weight can be
@@ -507,7 +506,6 @@ def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES, merge_rules: 
             pending[node_ids[key]] = (op, list(kid_ids))
         return node_ids[key]
 
-    rule_roots = [None] * len(rule_models) if merge else [materialise(t) for t in trees]
     unit_roots = {
         j: [(t, [(materialise(tree), w) for tree, w in entries]) for t, entries in units]
         for j, units in unit_trees.items()
@@ -532,8 +530,8 @@ def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES, merge_rules: 
 
     levels = [level(n_atoms + k) for k in range(len(final_nodes))]
     # Renumber by level (shared pair nodes were created after their users); within a level one
-    # op at a time, and unit roots in unit order, so each (level, op) is one stacked op and a
-    # unit's roots are adjacent rows for one reduceat.
+    # op at a time, so each (level, op) is one stacked op, and unit roots in unit order, so the
+    # members' gather reads adjacent rows (6 % of the numpy interpreter's time at 100 000 rows).
     root_key = {}
     for j, units in unit_roots.items():
         for u, (_, entries) in enumerate(units):
@@ -548,7 +546,7 @@ def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES, merge_rules: 
     renumber = {n_atoms + old: n_atoms + new for new, old in enumerate(order)}
 
     def rn(i):
-        return None if i is None else renumber.get(i, i)
+        return renumber.get(i, i)
 
     final_nodes = [Node(final_nodes[old].op, tuple(rn(c) for c in final_nodes[old].children)) for old in order]
     levels = [levels[old] for old in order]
@@ -560,7 +558,7 @@ def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES, merge_rules: 
     rules = []
     for i, r in enumerate(rule_models):
         line = r.span.line if r.span else None
-        rules.append(RulePlan(i, rn(rule_roots[i]), weights[i], consequents[i], _rule_text(r), line))
+        rules.append(RulePlan(i, weights[i], consequents[i], _rule_text(r), line))
 
     outputs = []
     for j, o in enumerate(rulebook.outputs):
@@ -613,6 +611,5 @@ def build_plan(rulebook: Rulebook, samples: int = DEFAULT_SAMPLES, merge_rules: 
         rules=tuple(rules),
         outputs=tuple(outputs),
         order=_topological_outputs(rulebook),
-        samples=samples,
         node_levels=tuple(levels),
     )
