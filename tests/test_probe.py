@@ -272,7 +272,8 @@ def test_bad_env_arguments_are_one_clear_error(capsys):
     code, _, err = run_cli(capsys, PAPER, "--episodes", 2, "--env-arg", "lidar_scaling=lg")
     assert code == 1 and "lidar scaling must be one of linear, log, got 'lg'" in err and "Traceback" not in err
     code, _, err = run_cli(capsys, PAPER, "--episodes", 2, "--env-arg", "lidar_nois=0")
-    assert code == 1 and "takes no argument 'lidar_nois'; did you mean 'lidar_noise'?" in err and len(err.strip().splitlines()) == 1
+    assert code == 1 and len(err.strip().splitlines()) == 1
+    assert "takes no argument 'lidar_nois'; did you mean 'lidar_noise'?" in err
 
 
 @needs_shared_maps
