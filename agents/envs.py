@@ -81,7 +81,7 @@ def make_envs(env_id: str, num_envs: int, env_kwargs: dict[str, Any]) -> gymnasi
     except Exception as error:  # foreign code (simulator, rulebook compiler): report, don't crash
         reason = (str(error).strip().splitlines() or [""])[0]
         unknown = re.search(r"unexpected keyword argument '(\w+)'", reason) if isinstance(error, TypeError) else None
-        if unknown is not None:
+        if unknown is not None and unknown.group(1) in env_kwargs:  # ours, not a call inside the env
             raise EnvError(unknown_argument(spec, mode, unknown.group(1))) from None
         raise EnvError(f"cannot make {env_id} with {env_kwargs}: {type(error).__name__}: {reason}") from None
     check_spaces(envs, env_id)
