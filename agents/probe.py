@@ -201,11 +201,23 @@ def warnings_for(rows: list[Standing]) -> list[str]:
     traveling = [s for s in rows if s.kind == "traveling"]
     for d in (s for s in rows if s.kind == "degenerate"):
         beaten = [t for t in traveling if d.mean_return > t.mean_return]
-        if beaten:
-            names = ", ".join(f"{t.name} ({t.mean_return:.1f})" for t in beaten)
+        # a traveler paid more per step that still earns less has lost by crashing, not by the reward
+        paid_less = [t for t in beaten if t.return_per_step <= d.return_per_step]
+        crashed = [t for t in beaten if t.return_per_step > d.return_per_step]
+        if paid_less:
+            names = ", ".join(f"{t.name} ({t.mean_return:.1f})" for t in paid_less)
             out.append(
                 f"degenerate driver '{d.name}' ({_what(d)}) earns more than traveling {names}: "
                 f"{d.mean_return:.1f}; this reward pays for not going anywhere"
+            )
+        if crashed:
+            names = ", ".join(
+                f"{t.name} ({t.mean_return:.1f}, {t.return_per_step:.3f} a step, {t.time_s:.0f} s)" for t in crashed
+            )
+            out.append(
+                f"degenerate driver '{d.name}' ({_what(d)}) earns more than traveling {names}: "
+                f"{d.mean_return:.1f} ({d.return_per_step:.3f} a step, {d.time_s:.0f} s) only by lasting longer; "
+                "the reward pays them more a step, but on this map they crash first"
             )
     scripted = [s for s in rows if s.kind != "agent"]
     if scripted:

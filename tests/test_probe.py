@@ -111,6 +111,20 @@ def test_warnings_name_what_is_wrong():
     (circling, agent) = warnings_for(bad)
     assert "'circle left' (circling in place) earns more than traveling wall-follow (100.0)" in circling
     assert "agent a earns less than the scripted driver 'circle left': 120.0 vs 150.0" in agent
+    assert "this reward pays for not going anywhere" in circling
+
+
+def test_a_degenerate_driver_that_outlasts_a_better_paid_traveler_is_blamed_on_the_crashes():
+    """Willow Garage's case: standing still earns more than the reflex driver, which the reward
+    pays three times as much a step but which crashes after 20 s."""
+    stop = Standing("stop", "degenerate", 10, 93.8, 1.0, 0.094, 0.9, 0.1, 0.0, 99.0)
+    reflex = Standing("reflex", "traveling", 10, 50.3, 1.0, 0.28, 0.03, 0.97, 5.9, 18.0)
+    (warning,) = warnings_for([stop, reflex])
+    assert warning == (
+        "degenerate driver 'stop' (standing still) earns more than traveling reflex (50.3, 0.280 a step, 18 s): "
+        "93.8 (0.094 a step, 99 s) only by lasting longer; the reward pays them more a step, but on this map "
+        "they crash first"
+    )
 
 
 def test_trained_agent_beside_the_drivers(tmp_path, capsys):
