@@ -24,6 +24,7 @@ from agents.config import (
     load_file,
     parse_value,
     preset,
+    split_setting,
 )
 from agents.envs import ENV_ARG_HELP, TASK_ENV_IDS, EnvError, env_arguments
 from fuzzyc.atomic import OutputError
@@ -288,18 +289,11 @@ def _resume_config(args: argparse.Namespace):
 def _apply_settings(config: Config, overrides: dict, settings: list[str]) -> None:
     """`--set key=value`, in order; `env_kwargs` merges into the env's arguments."""
     for item in settings:
-        key, value = _split_setting(item)
+        key, value = split_setting(item, "--set")
         parsed = parse_value(config, key, value)
         if key == "env_kwargs":
             parsed = {**overrides.get("env_kwargs", config.env_kwargs), **parsed}
         overrides[key] = parsed
-
-
-def _split_setting(item: str) -> tuple[str, str]:
-    key, sep, value = item.partition("=")
-    if not sep or not key.strip():
-        raise ConfigError(f"--set needs KEY=VALUE, got {item!r}")
-    return key.strip().replace("-", "_"), value
 
 
 def _plot_training(run: Path, config: Config) -> None:
@@ -322,10 +316,7 @@ def _plot_training(run: Path, config: Config) -> None:
 def run_evaluate(args: argparse.Namespace) -> int:
     from agents.evaluate import evaluate_run, markdown_table
 
-    try:
-        env_args = env_arguments(args.env_arg, {"map": "--maps", "rulebook": "--rulebook"})
-    except ValueError as error:
-        raise ConfigError(str(error)) from None
+    env_args = env_arguments(args.env_arg, {"map": "--maps", "rulebook": "--rulebook"})  # ConfigError: one line
     report = evaluate_run(
         args.run,
         maps=[m.strip() for m in args.maps.split(",") if m.strip()] if args.maps else None,

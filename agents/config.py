@@ -201,16 +201,31 @@ def _known(key: str) -> None:
         raise ConfigError(f"unknown config key {key!r}" + (f", did you mean {close[0]!r}" if close else ""))
 
 
+def split_setting(item: str, option: str) -> tuple[str, str]:
+    """`KEY=VALUE` of a command-line option (`--set`, `--env-arg`) as (key, value text); a key's
+    hyphens read as underscores. ConfigError naming the option for an item without one."""
+    key, sep, value = item.partition("=")
+    if not sep or not key.strip():
+        raise ConfigError(f"{option} needs KEY=VALUE, got {item!r}")
+    return key.strip().replace("-", "_"), value
+
+
+def yaml_value(text: str) -> Any:
+    """A command-line value read by YAML's rules (1e-3, null, [1,2], log); text YAML cannot read
+    stays text."""
+    import yaml
+
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
 def parse_value(config: Config, key: str, text: str) -> Any:
     """The text of `--set key=value` as the field's type (YAML rules: 1e-3, null, [1,2]); the
     checks across fields wait for `apply_overrides`, as a later `--set` may fix them."""
-    import yaml
-
     _known(key)
-    try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError:
-        value = text
+    value = yaml_value(text)
     field = Config.model_fields[key]
     kind = Annotated[(field.annotation, *field.metadata)] if field.metadata else field.annotation
     try:

@@ -17,6 +17,8 @@ import gymnasium
 import numpy as np
 from gymnasium.envs.registration import load_env_creator
 
+from agents.config import ConfigError, split_setting, yaml_value
+
 # gymnasium 1.x reads no plugin entry points: the `module:` prefix makes gymnasium import the
 # simulator package that registers these ids (agents itself never imports it).
 TASK_ENV_IDS = {"avoid": "sim:fuzzynav/Avoid-v0", "goal": "sim:fuzzynav/Goal-v0"}
@@ -42,22 +44,14 @@ ENV_ARG_HELP = "an env argument to set or override (repeatable; YAML values): li
 
 def env_arguments(items: list[str], own: dict[str, str]) -> dict:
     """`--env-arg KEY=VALUE` items as env keyword arguments, each value read as YAML (0.05, log,
-    true); ValueError for an item without `=`, or for a key in `own` (an argument that has its
-    own option: `own[key]` names it, e.g. {"map": "--maps"})."""
-    import yaml
-
+    true), as `--set` reads them; ValueError (a ConfigError) for an item without `=`, or for a key
+    in `own` (an argument that has its own option: `own[key]` names it, e.g. {"map": "--maps"})."""
     out = {}
     for item in items:
-        key, sep, text = item.partition("=")
-        key = key.strip().replace("-", "_")
-        if not sep or not key:
-            raise ValueError(f"--env-arg needs KEY=VALUE, got {item!r}")
+        key, text = split_setting(item, "--env-arg")
         if key in own:
-            raise ValueError(f"--env-arg {key}=...: give the {key} as {own[key]}")
-        try:
-            out[key] = yaml.safe_load(text)
-        except yaml.YAMLError:
-            out[key] = text
+            raise ConfigError(f"--env-arg {key}=...: give the {key} as {own[key]}")
+        out[key] = yaml_value(text)
     return out
 
 
