@@ -212,13 +212,16 @@ class PotentialField(Reflex):
         self.sines = np.sin(lidar.angles)
         self.stop_at, self.slow_from, self.gain = stop_at, slow_from, gain
 
-    def __call__(self, obs):
-        r = self.lidar.ranges(obs)
+    def steer(self, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(speed, turn) [N] from readings [N, beams] in metres."""
         ahead = r[:, self.front].min(axis=1)
         speed = 2.0 * np.clip((ahead - self.stop_at) / (self.slow_from - self.stop_at), 0.0, 1.0) - 1.0
         push = -(self.sines / np.maximum(r, 0.05) ** 2).sum(axis=1)  # > 0: more on the right, turn left
         turn = np.where(ahead <= self.stop_at + 0.3, self.open_side(r), np.clip(self.gain * push, RIGHT, LEFT))
-        return self._actions(speed, turn, len(obs))
+        return speed, turn
+
+    def __call__(self, obs):
+        return self._actions(*self.steer(self.lidar.ranges(obs)), len(obs))
 
 
 class Cautious(PotentialField):
@@ -235,10 +238,10 @@ class Cautious(PotentialField):
         super().__init__(lidar, stop_at=1.5, slow_from=3.5)
         self.halt_within = halt_within
 
-    def __call__(self, obs):
-        actions = super().__call__(obs)
-        actions[self.lidar.ranges(obs).min(axis=1) < self.halt_within] = (STAND_STILL, 0.0)
-        return actions
+    def steer(self, r):
+        speed, turn = super().steer(r)
+        halted = r.min(axis=1) < self.halt_within
+        return np.where(halted, STAND_STILL, speed), np.where(halted, 0.0, turn)
 
 
 class Random(Driver):
